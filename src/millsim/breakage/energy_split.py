@@ -1,0 +1,52 @@
+"""How the energy of a two-body collision is shared between the bodies, for breakage."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from millsim._validation import require_nonnegative, require_positive, require_range
+
+
+def contact_stiffness_modulus(youngs_modulus, poisson_ratio):
+    """k = Y / (1 - nu^2), Pa: the plane-strain modulus that sets a body's share of a Hertzian contact."""
+    require_positive("youngs_modulus", youngs_modulus)
+    require_range("poisson_ratio", poisson_ratio, -1.0, 0.5, low_open=True, high_open=True)
+    return np.asarray(youngs_modulus, float) / (1.0 - np.asarray(poisson_ratio, float) ** 2)
+
+
+def energy_split_stiffness(energy, youngs_1, poisson_1, youngs_2, poisson_2):
+    """Split a collision energy E (J) between two bodies by stiffness: E_1 = E k_2/(k_1 + k_2).
+
+    Bodies behave as springs in series, so each stores energy in proportion to its compliance;
+    k = Y/(1 - nu^2). A rigid wall (Y = inf) gives the whole energy to the particle.
+    Use the real elastic moduli even where the DEM contact stiffness was softened.
+    Source: Tavares & King (2002); Tavares & Carvalho (2009); EDEM help, Tavares UFRJ model.
+    Returns (E_1, E_2) in J.
+    """
+    require_nonnegative("energy", energy)
+    e = np.asarray(energy, float)
+    k1 = contact_stiffness_modulus(youngs_1, poisson_1) if np.all(np.isfinite(youngs_1)) else np.inf
+    if np.all(np.isinf(youngs_2)):
+        return e * 1.0, e * 0.0
+    k2 = contact_stiffness_modulus(youngs_2, poisson_2)
+    if np.all(np.isinf(k1)):
+        return e * 0.0, e * 1.0
+    share_1 = k2 / (k1 + k2)
+    return e * share_1, e * (1.0 - share_1)
+
+
+def energy_split_mass(energy, mass_1, mass_2):
+    """Split a collision energy E (J) in proportion to mass, E_i = E m_i/(m_1 + m_2), J.
+
+    Both bodies then take the same specific energy E/(m_1 + m_2) (J/kg). This is the rule that
+    assigns a collision's specific energy to the pair as a whole; a wall (mass inf) takes nothing.
+    Returns (E_1, E_2) in J.
+    """
+    require_nonnegative("energy", energy)
+    require_positive("mass_1", mass_1)
+    require_positive("mass_2", mass_2, allow_inf=True)
+    e = np.asarray(energy, float)
+    if np.all(np.isinf(mass_2)):
+        return e * 1.0, e * 0.0
+    share_1 = np.asarray(mass_1, float) / (np.asarray(mass_1, float) + np.asarray(mass_2, float))
+    return e * share_1, e * (1.0 - share_1)

@@ -1,0 +1,63 @@
+"""Surface breakage (abrasion): mass lost from a particle's surface under shear (tangential) energy.
+
+Two conventions are offered:
+
+- a mechanistic rate, mass loss proportional to the tangential energy the particle dissipates,
+  m_lost = k_a E_shear (k_a in kg/J), as used with DEM shear energy spectra (Tavares & Carvalho 2009;
+  Carvalho & Tavares 2013 relate the abrasion rate to the tangential energy);
+- the JK tumbling parameter t_a = t10 / 10, where t10 is the % passing one tenth of the initial size
+  after the standard 10 min tumbling of -55+38 mm particles (Napier-Munn et al. 1996, sec. 4.3.4).
+
+In both, the JK convention places the abraded material below one tenth of the parent size; here it
+is spread over that range by a Gaudin-Schuhmann distribution P(x) = (x / (d/10))^m (m = 1 by default).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from millsim._validation import InputError, require_nonnegative, require_positive, require_range
+
+ABRASION_PRODUCT_RATIO = 0.1  # JK: abrasion products report below d/10
+
+
+def abrasion_mass_loss(shear_energy_j, abrasion_rate_kg_per_j, particle_mass_kg=None):
+    """Mass abraded (kg) by a tangential (shear) energy E_shear (J): m = k_a E_shear, capped at the particle mass."""
+    require_nonnegative("shear_energy_j", shear_energy_j)
+    require_nonnegative("abrasion_rate_kg_per_j", abrasion_rate_kg_per_j)
+    loss = np.asarray(shear_energy_j, float) * abrasion_rate_kg_per_j
+    if particle_mass_kg is not None:
+        require_positive("particle_mass_kg", particle_mass_kg)
+        loss = np.minimum(loss, particle_mass_kg)
+    return float(loss) if np.ndim(loss) == 0 else loss
+
+
+def ta_from_tumbling_t10(t10_percent):
+    """JK abrasion parameter t_a = t10/10 from the tumbling test's t10 (%). Source: Napier-Munn et al. (1996)."""
+    require_range("t10_percent", t10_percent, 0.0, 100.0)
+    return float(t10_percent) / 10.0
+
+
+def abrasion_appearance(size_edges_mm, parent_class, gaudin_schuhmann_slope=1.0):
+    """Where abraded material from class ``parent_class`` reports, as mass fractions per class (sum 1).
+
+    Parent size: geometric mean of its class. The product lies below d/10 with cumulative passing
+    (x / (d/10))^m; everything finer than the last edge reports to the last class.
+    """
+    edges = np.asarray(size_edges_mm, float)
+    if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) >= 0):
+        raise InputError("size_edges_mm must be a strictly decreasing 1-D array of class edges (mm)")
+    n = edges.size - 1
+    if not 0 <= int(parent_class) < n:
+        raise InputError(f"parent_class = {parent_class!r} is invalid: it must lie in [0, {n - 1}]")
+    require_positive("gaudin_schuhmann_slope", gaudin_schuhmann_slope)
+    j = int(parent_class)
+    lower = edges[j + 1]
+    parent = np.sqrt(edges[j] * lower) if lower > 0 else edges[j] / np.sqrt(2.0)
+    top = ABRASION_PRODUCT_RATIO * parent
+    cum = np.clip(edges / top, 0.0, 1.0) ** gaudin_schuhmann_slope
+    cum[: j + 1] = np.maximum(cum[: j + 1], 1.0)
+    cum[-1] = 0.0
+    frac = cum[:-1] - cum[1:]
+    frac[:j] = 0.0
+    return frac

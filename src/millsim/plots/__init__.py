@@ -1,0 +1,1 @@
+"""Figures. Each function takes plain results (arrays, fit objects) and returns a matplotlib Figure."""

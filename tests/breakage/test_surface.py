@@ -1,0 +1,30 @@
+import numpy as np
+import pytest
+
+from millsim._validation import InputError
+from millsim.breakage import abrasion_appearance, abrasion_mass_loss, ta_from_tumbling_t10
+
+
+def test_abrasion_loss_is_proportional_to_shear_energy_and_capped():
+    assert abrasion_mass_loss(10.0, 1e-6) == pytest.approx(1e-5)
+    assert abrasion_mass_loss(1e9, 1e-6, particle_mass_kg=0.5) == 0.5
+
+
+def test_jk_ta_is_a_tenth_of_tumbling_t10():
+    assert ta_from_tumbling_t10(12.3) == pytest.approx(1.23)
+
+
+def test_abraded_material_reports_below_a_tenth_of_the_parent():
+    edges = 100.0 * 2.0 ** (-np.arange(21) / 2)
+    frac = abrasion_appearance(edges, 0)
+    parent = np.sqrt(edges[0] * edges[1])
+    assert frac.sum() == pytest.approx(1.0, abs=1e-14)
+    coarse = edges[1:] >= parent / 10 * (1 + 1e-12)  # classes whose lower edge is above d/10
+    assert frac[coarse].sum() == 0.0
+
+
+def test_bad_abrasion_input():
+    with pytest.raises(InputError, match="shear_energy_j"):
+        abrasion_mass_loss(-1.0, 1e-6)
+    with pytest.raises(InputError, match="parent_class"):
+        abrasion_appearance([10.0, 5.0, 1.0], 5)
