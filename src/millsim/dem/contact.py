@@ -1,0 +1,224 @@
+"""One contact, one step: forces, history update and energy accounting shared by particle and wall kernels.
+
+Per-contact history is a row of ``N_HIST`` floats (column indices below). Energies are accumulated
+with the trapezoidal rule over each step's relative displacement, so that for any law the normal
+work integral over a whole contact is the normal dissipated energy (the elastic energy is zero again
+at separation):
+
+- E_normal = int F_n d(delta) (viscous or hysteretic loss, J);
+- E_tangential = -int F_t . v_t dt (friction sliding and tangential damping; the tangential spring's
+  energy left when the contact ends is lost with it, and is counted here, J);
+- E_rolling = int M_r . omega_t dt (rolling resistance, J);
+- E_loading = int F_n d(delta) while the overlap first grows (Rocky's "impact energy", J);
+- v_impact: normal approach speed at first touch (m/s, EDEM-style impact energy 1/2 m* v^2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from millsim.dem.contact_laws import (
+    NORMAL_HERTZ,
+    NORMAL_HYSTERETIC,
+    ROLLING_CDT,
+    ROLLING_EPSD,
+    ROLLING_EPSD2,
+    epsd_rolling_stiffness,
+    hertz_normal_force,
+    hertz_tangential_damping,
+    hertz_tangential_stiffness,
+    hooke_stiffness_from_velocity,
+    hysteretic_normal_force,
+    linear_damping_coefficient,
+)
+
+H_SHEAR = 0  # 3: accumulated tangential displacement (m)
+H_ROLL = 3  # 3: rolling spring torque (N m)
+H_FT_OLD = 6  # 3: tangential force of the previous step (N)
+H_MR_OLD = 9  # 3: total rolling torque of the previous step (N m)
+H_FN_OLD = 12  # normal force of the previous step (N)
+H_DELTA_OLD = 13  # overlap of the previous step (m)
+H_DELTA_MAX = 14  # largest overlap of this contact (m)
+H_E_NORMAL = 15
+H_E_TANGENTIAL = 16
+H_E_ROLLING = 17
+H_E_LOADING = 18
+H_V_IMPACT = 19
+H_T_START = 20
+N_HIST = 21
+ANTISYMMETRIC_COLUMNS = np.arange(0, 12, dtype=np.int64)
+
+TOUCH_NONE = 0
+TOUCH_LOADING = 1
+TOUCH_UNLOADING = 2
+TOUCH_ENDED = 3  # ended during this step; waiting to be emitted as a collision event
+
+# model parameters packed in one float array (indices)
+P_NORMAL_MODEL = 0
+P_ROLLING_MODEL = 1
+P_LIMIT_FORCE = 2
+P_KT_RATIO = 3
+P_V_CHAR = 4
+P_ETA_ROLL = 5
+N_MODEL_PARAMS = 6
+
+
+@njit(cache=True, inline="always")
+def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
+                   y_eff, g_eff, gamma_d, rest, mu, mu_r, k_fixed, model, dt, time):
+    """Advance one touching contact by one step; returns (F_n, Ft(3), Mr(3), new touch state).
+
+    n points from body j (or the wall) to body i; v_r is the velocity of i's surface relative to j's
+    at the contact point; w_r = omega_i - omega_j. The force on i is F_n n + F_t, the torques are
+    -R_i n x F_t - M_r on i and -R_j n x F_t + M_r on j. ``delta`` > 0.
+    """
+    normal_model = int(model[P_NORMAL_MODEL])
+    rolling_model = int(model[P_ROLLING_MODEL])
+    first = touch == TOUCH_NONE
+    v_n = vrx * nx + vry * ny + vrz * nz
+    delta_dot = -v_n
+    if first:
+        for c in range(N_HIST):
+            hist[row, c] = 0.0
+        hist[row, H_V_IMPACT] = delta_dot
+        hist[row, H_T_START] = time
+        touch = TOUCH_LOADING
+    delta_old = hist[row, H_DELTA_OLD]
+    delta_max = hist[row, H_DELTA_MAX]
+
+    # --- normal force and stiffnesses
+    if normal_model == NORMAL_HERTZ:
+        f_n, s_n = hertz_normal_force(delta, delta_dot, y_eff, r_eff, m_eff, gamma_d)
+        k_n_secant = 4.0 / 3.0 * y_eff * math.sqrt(r_eff * delta)
+        k_t = hertz_tangential_stiffness(delta, g_eff, r_eff)
+        c_t = hertz_tangential_damping(k_t, m_eff, gamma_d)
+    else:
+        k_lin = k_fixed if k_fixed > 0.0 else hooke_stiffness_from_velocity(y_eff, r_eff, m_eff, model[P_V_CHAR])
+        k_n_secant = k_lin
+        k_t = model[P_KT_RATIO] * k_lin
+        c_t = linear_damping_coefficient(k_t, m_eff, gamma_d)
+        if normal_model == NORMAL_HYSTERETIC:
+            f_n = hysteretic_normal_force(delta, delta_max, k_lin, rest)
+        else:
+            f_n = k_lin * delta + linear_damping_coefficient(k_lin, m_eff, gamma_d) * delta_dot
+    if model[P_LIMIT_FORCE] > 0.0 and f_n < 0.0:
+        f_n = 0.0
+    if delta > delta_max:
+        hist[row, H_DELTA_MAX] = delta
+    abs_fn = abs(f_n)
+
+    # --- tangential spring with history, capped by Coulomb friction (LIGGGHTS tangential history)
+    vtx = vrx - v_n * nx
+    vty = vry - v_n * ny
+    vtz = vrz - v_n * nz
+    sx = hist[row, H_SHEAR] + vtx * dt
+    sy = hist[row, H_SHEAR + 1] + vty * dt
+    sz = hist[row, H_SHEAR + 2] + vtz * dt
+    sn = sx * nx + sy * ny + sz * nz
+    sx -= sn * nx
+    sy -= sn * ny
+    sz -= sn * nz
+    ftx = -k_t * sx
+    fty = -k_t * sy
+    ftz = -k_t * sz
+    ft_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    ft_max = mu * abs_fn
+    if ft_mag > ft_max:
+        if ft_mag > 0.0:
+            ratio = ft_max / ft_mag
+            ftx *= ratio
+            fty *= ratio
+            ftz *= ratio
+            sx = -ftx / k_t
+            sy = -fty / k_t
+            sz = -ftz / k_t
+    else:
+        ftx -= c_t * vtx
+        fty -= c_t * vty
+        ftz -= c_t * vtz
+    hist[row, H_SHEAR] = sx
+    hist[row, H_SHEAR + 1] = sy
+    hist[row, H_SHEAR + 2] = sz
+
+    # --- rolling resistance on the tangential part of the relative rotation
+    mrx = 0.0
+    mry = 0.0
+    mrz = 0.0
+    wn = wrx * nx + wry * ny + wrz * nz
+    wtx = wrx - wn * nx
+    wty = wry - wn * ny
+    wtz = wrz - wn * nz
+    if rolling_model == ROLLING_CDT:
+        wt = math.sqrt(wtx * wtx + wty * wty + wtz * wtz)
+        if wt > 0.0:
+            s = mu_r * abs_fn * r_eff / wt
+            mrx = s * wtx
+            mry = s * wty
+            mrz = s * wtz
+    elif rolling_model == ROLLING_EPSD or rolling_model == ROLLING_EPSD2:
+        if rolling_model == ROLLING_EPSD:
+            k_r = epsd_rolling_stiffness(k_n_secant, mu_r, r_eff)
+        else:
+            k_r = k_t * r_eff * r_eff
+        rx = hist[row, H_ROLL] + k_r * wtx * dt
+        ry = hist[row, H_ROLL + 1] + k_r * wty * dt
+        rz = hist[row, H_ROLL + 2] + k_r * wtz * dt
+        r_mag = math.sqrt(rx * rx + ry * ry + rz * rz)
+        r_max = abs_fn * r_eff * mu_r
+        at_limit = r_mag > r_max
+        if at_limit:
+            f = r_max / r_mag
+            rx *= f
+            ry *= f
+            rz *= f
+        hist[row, H_ROLL] = rx
+        hist[row, H_ROLL + 1] = ry
+        hist[row, H_ROLL + 2] = rz
+        mrx = rx
+        mry = ry
+        mrz = rz
+        if rolling_model == ROLLING_EPSD and not at_limit:
+            c_r = model[P_ETA_ROLL] * 2.0 * math.sqrt(i_roll * k_r)
+            mrx += c_r * wtx
+            mry += c_r * wty
+            mrz += c_r * wtz
+
+    # --- energy accounting (trapezoid over this step)
+    d_delta = delta - delta_old
+    w_n = 0.5 * (hist[row, H_FN_OLD] + f_n) * d_delta
+    hist[row, H_E_NORMAL] += w_n
+    if touch == TOUCH_LOADING:
+        if d_delta >= 0.0:
+            hist[row, H_E_LOADING] += w_n
+        else:
+            touch = TOUCH_UNLOADING
+    hist[row, H_E_TANGENTIAL] -= 0.5 * dt * ((hist[row, H_FT_OLD] + ftx) * vtx + (hist[row, H_FT_OLD + 1] + fty) * vty
+                                             + (hist[row, H_FT_OLD + 2] + ftz) * vtz)
+    hist[row, H_E_ROLLING] += 0.5 * dt * ((hist[row, H_MR_OLD] + mrx) * wtx + (hist[row, H_MR_OLD + 1] + mry) * wty
+                                          + (hist[row, H_MR_OLD + 2] + mrz) * wtz)
+    hist[row, H_FN_OLD] = f_n
+    hist[row, H_DELTA_OLD] = delta
+    hist[row, H_FT_OLD] = ftx
+    hist[row, H_FT_OLD + 1] = fty
+    hist[row, H_FT_OLD + 2] = ftz
+    hist[row, H_MR_OLD] = mrx
+    hist[row, H_MR_OLD + 1] = mry
+    hist[row, H_MR_OLD + 2] = mrz
+    return f_n, ftx, fty, ftz, mrx, mry, mrz, touch
+
+
+@njit(cache=True, inline="always")
+def contact_separate(hist, row, vtx_dt, vty_dt, vtz_dt, wtx_dt, wty_dt, wtz_dt):
+    """Close the energy integrals of a contact that separated during this step (forces fall to 0).
+
+    The last step runs from the old overlap to zero: E_n += 1/2 F_n,old (0 - delta_old), and the
+    tangential and rolling works get their half of the trapezoid with the final force zero.
+    """
+    hist[row, H_E_NORMAL] += 0.5 * hist[row, H_FN_OLD] * (0.0 - hist[row, H_DELTA_OLD])
+    hist[row, H_E_TANGENTIAL] -= 0.5 * (hist[row, H_FT_OLD] * vtx_dt + hist[row, H_FT_OLD + 1] * vty_dt
+                                        + hist[row, H_FT_OLD + 2] * vtz_dt)
+    hist[row, H_E_ROLLING] += 0.5 * (hist[row, H_MR_OLD] * wtx_dt + hist[row, H_MR_OLD + 1] * wty_dt
+                                     + hist[row, H_MR_OLD + 2] * wtz_dt)

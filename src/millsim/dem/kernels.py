@@ -1,0 +1,565 @@
+"""Numba kernels of the step loop: pair forces, wall forces, integration, event collection.
+
+Forces are accumulated in one buffer per chunk of particles (``chunk_bounds``), then summed, so the
+parallel loops never write to the same element: the pair list is a half list and each pair is
+computed once.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from millsim.dem.contact import (
+    H_DELTA_MAX,
+    H_E_LOADING,
+    H_E_NORMAL,
+    H_E_ROLLING,
+    H_E_TANGENTIAL,
+    H_T_START,
+    H_V_IMPACT,
+    N_HIST,
+    TOUCH_ENDED,
+    TOUCH_NONE,
+    contact_separate,
+    contact_update,
+)
+from millsim.dem.contact_laws import effective_shear_modulus, effective_youngs_modulus
+
+WALL_PLANE = 0
+WALL_CYLINDER = 1
+WALL_MESH = 2
+
+# event record columns (float64): see millsim.dem.events
+EV_I, EV_J, EV_T_START, EV_T_END, EV_E_NORMAL, EV_E_TANGENTIAL, EV_E_ROLLING, EV_E_LOADING, EV_V_IMPACT, \
+    EV_DELTA_MAX, EV_M_EFF = range(11)
+N_EV = 11
+
+
+@njit(cache=True, parallel=True)
+def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, hist, touch, y_eff_tab, g_eff_tab,
+                gamma_tab, rest_tab, mu_tab, mur_tab, kn_tab, model, dt, time, periodic_z, lz, chunk_bounds,
+                force_buf, torque_buf, ended_count):
+    """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended."""
+    n_chunks = chunk_bounds.size - 1
+    for c in prange(n_chunks):
+        fb = force_buf[c]
+        tb = torque_buf[c]
+        fb[:, :] = 0.0
+        tb[:, :] = 0.0
+        n_ended = 0
+        for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
+            ri = radius[i]
+            mi = material[i]
+            for p in range(pair_start[i], pair_start[i + 1]):
+                j = pair_j[p]
+                dx = pos[i, 0] - pos[j, 0]
+                dy = pos[i, 1] - pos[j, 1]
+                dz = pos[i, 2] - pos[j, 2]
+                if periodic_z:
+                    dz -= lz * math.floor(dz / lz + 0.5)
+                rsq = dx * dx + dy * dy + dz * dz
+                rj = radius[j]
+                rsum = ri + rj
+                if rsq >= rsum * rsum:
+                    if touch[p] != TOUCH_NONE and touch[p] != TOUCH_ENDED:
+                        # separated during this step: close the integrals with the last relative motion
+                        d = math.sqrt(rsq)
+                        nx, ny, nz = dx / d, dy / d, dz / d
+                        vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz)
+                        vn = vrx * nx + vry * ny + vrz * nz
+                        wn = wrx * nx + wry * ny + wrz * nz
+                        contact_separate(hist, p, (vrx - vn * nx) * dt, (vry - vn * ny) * dt, (vrz - vn * nz) * dt,
+                                         (wrx - wn * nx) * dt, (wry - wn * ny) * dt, (wrz - wn * nz) * dt)
+                        touch[p] = TOUCH_ENDED
+                        n_ended += 1
+                    continue
+                d = math.sqrt(rsq)
+                nx, ny, nz = dx / d, dy / d, dz / d
+                delta = rsum - d
+                vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz)
+                mj = material[j]
+                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+                r_eff = ri * rj / rsum
+                ii = mass[i] * ri * ri
+                ij = mass[j] * rj * rj
+                i_roll = 1.4 * ii * ij / (ii + ij)
+                f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
+                    hist, p, touch[p], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
+                    y_eff_tab[mi, mj], g_eff_tab[mi, mj], gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj],
+                    mur_tab[mi, mj], kn_tab[mi, mj], model, dt, time)
+                touch[p] = t_new
+                fx = f_n * nx + ftx
+                fy = f_n * ny + fty
+                fz = f_n * nz + ftz
+                fb[i, 0] += fx
+                fb[i, 1] += fy
+                fb[i, 2] += fz
+                fb[j, 0] -= fx
+                fb[j, 1] -= fy
+                fb[j, 2] -= fz
+                # n x Ft
+                cx = ny * ftz - nz * fty
+                cy = nz * ftx - nx * ftz
+                cz = nx * fty - ny * ftx
+                tb[i, 0] += -ri * cx - mrx
+                tb[i, 1] += -ri * cy - mry
+                tb[i, 2] += -ri * cz - mrz
+                tb[j, 0] += -rj * cx + mrx
+                tb[j, 1] += -rj * cy + mry
+                tb[j, 2] += -rj * cz + mrz
+        ended_count[c] = n_ended
+
+
+@njit(cache=True, inline="always")
+def _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz):
+    """Velocity of i's surface relative to j's at the contact point, and omega_i - omega_j."""
+    wx = ri * omega[i, 0] + rj * omega[j, 0]
+    wy = ri * omega[i, 1] + rj * omega[j, 1]
+    wz = ri * omega[i, 2] + rj * omega[j, 2]
+    # v_i - v_j - (R_i w_i + R_j w_j) x n
+    vrx = vel[i, 0] - vel[j, 0] - (wy * nz - wz * ny)
+    vry = vel[i, 1] - vel[j, 1] - (wz * nx - wx * nz)
+    vrz = vel[i, 2] - vel[j, 2] - (wx * ny - wy * nx)
+    return vrx, vry, vrz, omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1], omega[i, 2] - omega[j, 2]
+
+
+@njit(cache=True, parallel=True)
+def reduce_buffers(force_buf, torque_buf, force, torque):
+    n = force.shape[0]
+    nb = force_buf.shape[0]
+    for i in prange(n):
+        for a in range(3):
+            f = 0.0
+            t = 0.0
+            for c in range(nb):
+                f += force_buf[c, i, a]
+                t += torque_buf[c, i, a]
+            force[i, a] = f
+            torque[i, a] = t
+
+
+@njit(cache=True, inline="always")
+def _write_event(out, k, id_i, id_j, hist, row, time, m_eff):
+    out[k, EV_I] = id_i
+    out[k, EV_J] = id_j
+    out[k, EV_T_START] = hist[row, H_T_START]
+    out[k, EV_T_END] = time
+    out[k, EV_E_NORMAL] = hist[row, H_E_NORMAL]
+    out[k, EV_E_TANGENTIAL] = hist[row, H_E_TANGENTIAL]
+    out[k, EV_E_ROLLING] = hist[row, H_E_ROLLING]
+    out[k, EV_E_LOADING] = hist[row, H_E_LOADING]
+    out[k, EV_V_IMPACT] = hist[row, H_V_IMPACT]
+    out[k, EV_DELTA_MAX] = hist[row, H_DELTA_MAX]
+    out[k, EV_M_EFF] = m_eff
+
+
+@njit(cache=True)
+def collect_events(pair_start, pair_j, hist, touch, wall_hist, wall_touch, wall_slot_id, n_slots, particle_id,
+                   mass, radius, time, out):
+    """Copy ended pair and wall contacts into event rows ``out`` and reset them.
+
+    Wall events have j = -1 - wall index. Returns the number written; when ``out`` fills up the
+    remaining contacts stay flagged, to be collected once the caller has flushed the buffer.
+    """
+    k = 0
+    n = pair_start.size - 1
+    for i in range(n):
+        for p in range(pair_start[i], pair_start[i + 1]):
+            if touch[p] == TOUCH_ENDED:
+                if k >= out.shape[0]:
+                    return k  # full: the rest stay flagged and are collected after the buffer is flushed
+                j = pair_j[p]
+                _write_event(out, k, particle_id[i], particle_id[j], hist, p, time,
+                             mass[i] * mass[j] / (mass[i] + mass[j]))
+                k += 1
+                touch[p] = TOUCH_NONE
+    for i in range(n):
+        for s in range(n_slots):
+            row = i * n_slots + s
+            if wall_touch[row] == TOUCH_ENDED:
+                if k >= out.shape[0]:
+                    return k
+                _write_event(out, k, particle_id[i], -1.0 - wall_slot_id[row], wall_hist, row, time, mass[i])
+                k += 1
+                wall_touch[row] = TOUCH_NONE
+                wall_slot_id[row] = -1
+    return k
+
+
+# ----------------------------------------------------------------------------------------------- walls
+
+@njit(cache=True, inline="always")
+def _closest_point_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """Closest point of triangle abc to p and its feature: 0 face, 1-3 edge ab/bc/ca, 4-6 vertex a/b/c.
+
+    Ericson (2005), Real-Time Collision Detection, sec. 5.1.5.
+    """
+    abx, aby, abz = bx - ax, by - ay, bz - az
+    acx, acy, acz = cx - ax, cy - ay, cz - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    if d1 <= 0.0 and d2 <= 0.0:
+        return ax, ay, az, 4
+    bpx, bpy, bpz = px - bx, py - by, pz - bz
+    d3 = abx * bpx + aby * bpy + abz * bpz
+    d4 = acx * bpx + acy * bpy + acz * bpz
+    if d3 >= 0.0 and d4 <= d3:
+        return bx, by, bz, 5
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        v = d1 / (d1 - d3)
+        return ax + v * abx, ay + v * aby, az + v * abz, 1
+    cpx, cpy, cpz = px - cx, py - cy, pz - cz
+    d5 = abx * cpx + aby * cpy + abz * cpz
+    d6 = acx * cpx + acy * cpy + acz * cpz
+    if d6 >= 0.0 and d5 <= d6:
+        return cx, cy, cz, 6
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        w = d2 / (d2 - d6)
+        return ax + w * acx, ay + w * acy, az + w * acz, 3
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return bx + w * (cx - bx), by + w * (cy - by), bz + w * (cz - bz), 2
+    denom = 1.0 / (va + vb + vc)
+    v = vb * denom
+    w = vc * denom
+    return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w, 0
+
+
+@njit(cache=True, inline="always")
+def _rotate(x, y, z, ux, uy, uz, c, s):
+    """Rodrigues rotation of (x, y, z) about unit axis u by the angle with cos c and sin s."""
+    d = ux * x + uy * y + uz * z
+    kx = uy * z - uz * y
+    ky = uz * x - ux * z
+    kz = ux * y - uy * x
+    return (x * c + kx * s + ux * d * (1.0 - c), y * c + ky * s + uy * d * (1.0 - c),
+            z * c + kz * s + uz * d * (1.0 - c))
+
+
+MAX_WALL_CANDIDATES = 16
+
+
+@njit(cache=True, parallel=True)
+def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, wall_kin, wall_material,
+                mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_slot_id, wall_hist,
+                wall_touch, wall_normal, n_slots, y_eff_tab, g_eff_tab, gamma_tab, rest_tab, mu_tab, mur_tab, kn_tab,
+                model, dt, time, periodic_z, zlo, lz, chunk_bounds, force, torque, wall_force_buf, wall_torque_buf,
+                ended_count, overflow_count):
+    """Forces of all walls on all particles (added to ``force``/``torque``), and their reaction per wall.
+
+    wall_geom rows: plane (point 3, normal 3); cylinder (axis point 3, axis 3, radius); mesh (index).
+    wall_kin rows: rotation origin (3), unit axis (3), angular speed (rad/s), angle now (rad).
+    Contacts are matched to history slots by wall index and normal direction.
+    """
+    n_walls = wall_type.size
+    n_chunks = chunk_bounds.size - 1
+    for c in prange(n_chunks):
+        wfb = wall_force_buf[c]
+        wtb = wall_torque_buf[c]
+        wfb[:, :] = 0.0
+        wtb[:, :] = 0.0
+        n_ended = 0
+        n_over = 0
+        cand_w = np.empty(MAX_WALL_CANDIDATES, np.int64)
+        cand_n = np.empty((MAX_WALL_CANDIDATES, 3))
+        cand_p = np.empty((MAX_WALL_CANDIDATES, 3))
+        cand_d = np.empty(MAX_WALL_CANDIDATES)
+        cand_tri = np.empty(MAX_WALL_CANDIDATES, np.int64)
+        cand_feat = np.empty(MAX_WALL_CANDIDATES, np.int64)
+        slot_used = np.empty(n_slots, np.bool_)
+        for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
+            ri = radius[i]
+            px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
+            if periodic_z:
+                pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
+            nc = 0
+            for w in range(n_walls):
+                t = wall_type[w]
+                g = wall_geom[w]
+                if t == WALL_PLANE:
+                    dist = (px - g[0]) * g[3] + (py - g[1]) * g[4] + (pz - g[2]) * g[5]
+                    if dist < ri and nc < MAX_WALL_CANDIDATES:
+                        cand_w[nc] = w
+                        cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = g[3], g[4], g[5]
+                        cand_p[nc, 0], cand_p[nc, 1], cand_p[nc, 2] = px - dist * g[3], py - dist * g[4], pz - dist * g[5]
+                        cand_d[nc] = dist
+                        cand_tri[nc] = -1
+                        nc += 1
+                elif t == WALL_CYLINDER:
+                    qx, qy, qz = px - g[0], py - g[1], pz - g[2]
+                    a = qx * g[3] + qy * g[4] + qz * g[5]
+                    rx, ry, rz = qx - a * g[3], qy - a * g[4], qz - a * g[5]
+                    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+                    dist = g[6] - rho
+                    if dist < ri and rho > 0.0 and nc < MAX_WALL_CANDIDATES:
+                        cand_w[nc] = w
+                        cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = -rx / rho, -ry / rho, -rz / rho
+                        s = g[6] / rho
+                        cand_p[nc, 0] = g[0] + a * g[3] + rx * s
+                        cand_p[nc, 1] = g[1] + a * g[4] + ry * s
+                        cand_p[nc, 2] = g[2] + a * g[5] + rz * s
+                        cand_d[nc] = dist
+                        cand_tri[nc] = -1
+                        nc += 1
+                else:
+                    nc = _mesh_candidates(px, py, pz, ri, w, int(g[0]), wall_kin[w], mesh_tri, mesh_tri_start,
+                                          mesh_grid_meta, mesh_grid_start, mesh_grid_tris, cand_w, cand_n, cand_p,
+                                          cand_d, cand_tri, cand_feat, nc)
+            # --- match candidates to history slots
+            for s in range(n_slots):
+                slot_used[s] = False
+            for k in range(nc):
+                w = cand_w[k]
+                best = -1
+                best_dot = 0.5
+                free = -1
+                for s in range(n_slots):
+                    row = i * n_slots + s
+                    if wall_slot_id[row] == w and not slot_used[s]:
+                        dot = (wall_normal[row, 0] * cand_n[k, 0] + wall_normal[row, 1] * cand_n[k, 1]
+                               + wall_normal[row, 2] * cand_n[k, 2])
+                        if dot > best_dot:
+                            best_dot = dot
+                            best = s
+                    elif wall_slot_id[row] < 0 and free < 0:
+                        free = s
+                slot = best if best >= 0 else free
+                if slot < 0:
+                    n_over += 1
+                    continue
+                slot_used[slot] = True
+                row = i * n_slots + slot
+                wall_slot_id[row] = w
+                wall_normal[row, 0], wall_normal[row, 1], wall_normal[row, 2] = cand_n[k, 0], cand_n[k, 1], cand_n[k, 2]
+                nx, ny, nz = cand_n[k, 0], cand_n[k, 1], cand_n[k, 2]
+                kin = wall_kin[w]
+                # wall surface velocity at the contact point: Omega u x (p - origin)
+                om = kin[6]
+                ox, oy, oz = cand_p[k, 0] - kin[0], cand_p[k, 1] - kin[1], cand_p[k, 2] - kin[2]
+                wvx = om * (kin[4] * oz - kin[5] * oy)
+                wvy = om * (kin[5] * ox - kin[3] * oz)
+                wvz = om * (kin[3] * oy - kin[4] * ox)
+                # particle surface velocity at the contact: v_i - R_i omega_i x n
+                vrx = vel[i, 0] - ri * (omega[i, 1] * nz - omega[i, 2] * ny) - wvx
+                vry = vel[i, 1] - ri * (omega[i, 2] * nx - omega[i, 0] * nz) - wvy
+                vrz = vel[i, 2] - ri * (omega[i, 0] * ny - omega[i, 1] * nx) - wvz
+                wrx = omega[i, 0] - om * kin[3]
+                wry = omega[i, 1] - om * kin[4]
+                wrz = omega[i, 2] - om * kin[5]
+                mi = material[i]
+                mw = wall_material[w]
+                delta = ri - cand_d[k]
+                f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
+                    wall_hist, row, wall_touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, mass[i], ri,
+                    1.4 * mass[i] * ri * ri, y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw],
+                    rest_tab[mi, mw], mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw], model, dt, time)
+                wall_touch[row] = t_new
+                fx = f_n * nx + ftx
+                fy = f_n * ny + fty
+                fz = f_n * nz + ftz
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+                cx = ny * ftz - nz * fty
+                cy = nz * ftx - nx * ftz
+                cz = nx * fty - ny * ftx
+                torque[i, 0] += -ri * cx - mrx
+                torque[i, 1] += -ri * cy - mry
+                torque[i, 2] += -ri * cz - mrz
+                # reaction on the wall: force -F at the contact point, torque about its origin
+                wfb[w, 0] -= fx
+                wfb[w, 1] -= fy
+                wfb[w, 2] -= fz
+                wtb[w, 0] += -(oy * fz - oz * fy) + mrx
+                wtb[w, 1] += -(oz * fx - ox * fz) + mry
+                wtb[w, 2] += -(ox * fy - oy * fx) + mrz
+            # --- slots not touched this step: their contact ended
+            for s in range(n_slots):
+                row = i * n_slots + s
+                if wall_slot_id[row] >= 0 and not slot_used[s]:
+                    if wall_touch[row] != TOUCH_NONE and wall_touch[row] != TOUCH_ENDED:
+                        nx, ny, nz = wall_normal[row, 0], wall_normal[row, 1], wall_normal[row, 2]
+                        w = wall_slot_id[row]
+                        kin = wall_kin[w]
+                        om = kin[6]
+                        ox, oy, oz = px - ri * nx - kin[0], py - ri * ny - kin[1], pz - ri * nz - kin[2]
+                        vrx = vel[i, 0] - ri * (omega[i, 1] * nz - omega[i, 2] * ny) - om * (kin[4] * oz - kin[5] * oy)
+                        vry = vel[i, 1] - ri * (omega[i, 2] * nx - omega[i, 0] * nz) - om * (kin[5] * ox - kin[3] * oz)
+                        vrz = vel[i, 2] - ri * (omega[i, 0] * ny - omega[i, 1] * nx) - om * (kin[3] * oy - kin[4] * ox)
+                        vn = vrx * nx + vry * ny + vrz * nz
+                        wrx = omega[i, 0] - om * kin[3]
+                        wry = omega[i, 1] - om * kin[4]
+                        wrz = omega[i, 2] - om * kin[5]
+                        wn = wrx * nx + wry * ny + wrz * nz
+                        contact_separate(wall_hist, row, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
+                                         (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
+                                         (wrz - wn * nz) * dt)
+                        wall_touch[row] = TOUCH_ENDED
+                        n_ended += 1
+                    elif wall_touch[row] == TOUCH_NONE:
+                        wall_slot_id[row] = -1
+        ended_count[c] = n_ended
+        overflow_count[c] = n_over
+
+
+@njit(cache=True, inline="always")
+def _point_on_triangle(mesh_tri, t, px, py, pz, tol):
+    q = mesh_tri[t]
+    cx, cy, cz, f = _closest_point_triangle(px, py, pz, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8])
+    dx, dy, dz = px - cx, py - cy, pz - cz
+    return dx * dx + dy * dy + dz * dz < tol * tol
+
+
+@njit(cache=True)
+def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, meta, grid_start, grid_tris, cand_w,
+                     cand_n, cand_p, cand_d, cand_tri, cand_feat, nc):
+    """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.
+
+    The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis).
+    Candidates are sorted face first, then edge, then vertex; an edge or vertex contact is dropped
+    when its closest point lies on a triangle already in contact (a shared edge or vertex), so a
+    flat surface split into triangles acts as one plane and a convex edge as one contact.
+    """
+    ox, oy, oz = kin[0], kin[1], kin[2]
+    ux, uy, uz = kin[3], kin[4], kin[5]
+    ang = kin[7]
+    c = math.cos(ang)
+    s = math.sin(ang)
+    bx, by, bz = _rotate(px - ox, py - oy, pz - oz, ux, uy, uz, c, -s)
+    bx += ox
+    by += oy
+    bz += oz
+    # grid meta: lo(3), h, n(3)
+    gx = int(math.floor((bx - meta[mesh, 0]) / meta[mesh, 3]))
+    gy = int(math.floor((by - meta[mesh, 1]) / meta[mesh, 3]))
+    gz = int(math.floor((bz - meta[mesh, 2]) / meta[mesh, 3]))
+    nxg, nyg, nzg = int(meta[mesh, 4]), int(meta[mesh, 5]), int(meta[mesh, 6])
+    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
+        return nc
+    cell = (gz * nyg + gy) * nxg + gx
+    base = int(meta[mesh, 7])
+    a = grid_start[base + cell]
+    b = grid_start[base + cell + 1]
+    first = nc
+    tol = 1e-9 * ri
+    for feature_pass in range(3):  # faces, then edges, then vertices
+        for k in range(a, b):
+            t = grid_tris[k]
+            q = mesh_tri[t]
+            cpx, cpy, cpz, feat = _closest_point_triangle(bx, by, bz, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
+                                                          q[8])
+            kind = 0 if feat == 0 else (1 if feat <= 3 else 2)
+            if kind != feature_pass:
+                continue
+            dx, dy, dz = bx - cpx, by - cpy, bz - cpz
+            d2 = dx * dx + dy * dy + dz * dz
+            if d2 >= ri * ri or d2 == 0.0:
+                continue
+            # a sphere behind a face (centre on the back side) is not in contact with it
+            if kind == 0 and dx * q[9] + dy * q[10] + dz * q[11] <= 0.0:
+                continue
+            if kind > 0:
+                dup = False
+                for m in range(first, nc):
+                    if _point_on_triangle(mesh_tri, cand_tri[m], cpx, cpy, cpz, tol):
+                        dup = True
+                        break
+                if dup:
+                    continue
+            if nc >= MAX_WALL_CANDIDATES:
+                return nc
+            d = math.sqrt(d2)
+            # back to the world frame
+            wnx, wny, wnz = _rotate(dx / d, dy / d, dz / d, ux, uy, uz, c, s)
+            wpx, wpy, wpz = _rotate(cpx - ox, cpy - oy, cpz - oz, ux, uy, uz, c, s)
+            cand_w[nc] = w
+            cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = wnx, wny, wnz
+            cand_p[nc, 0], cand_p[nc, 1], cand_p[nc, 2] = wpx + ox, wpy + oy, wpz + oz
+            cand_d[nc] = d
+            cand_tri[nc] = t
+            cand_feat[nc] = feat
+            nc += 1
+    return nc
+
+
+# ----------------------------------------------------------------------------------------------- integration
+
+@njit(cache=True, parallel=True)
+def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref):
+    """Velocity Verlet, first half: v += (F/m + g) dt/2, x += v dt, omega += T/I dt/2.
+
+    Returns the largest squared displacement since the last neighbour build (pos_ref).
+    """
+    n = pos.shape[0]
+    h = 0.5 * dt
+    disp = np.zeros(n)
+    for i in prange(n):
+        if fixed[i]:
+            continue
+        im = 1.0 / mass[i]
+        ii = 1.0 / inertia[i]
+        d2 = 0.0
+        for a in range(3):
+            vel[i, a] += (force[i, a] * im + gravity[a]) * h
+            pos[i, a] += vel[i, a] * dt
+            omega[i, a] += torque[i, a] * ii * h
+            dd = pos[i, a] - pos_ref[i, a]
+            d2 += dd * dd
+        disp[i] = d2
+    return disp.max() if n > 0 else 0.0
+
+
+@njit(cache=True, parallel=True)
+def second_half(vel, omega, force, torque, mass, inertia, gravity, dt, fixed):
+    n = vel.shape[0]
+    h = 0.5 * dt
+    for i in prange(n):
+        if fixed[i]:
+            continue
+        im = 1.0 / mass[i]
+        ii = 1.0 / inertia[i]
+        for a in range(3):
+            vel[i, a] += (force[i, a] * im + gravity[a]) * h
+            omega[i, a] += torque[i, a] * ii * h
+
+
+@njit(cache=True)
+def max_overlap_ratio(pos, radius, pair_start, pair_j, periodic_z, lz):
+    """Largest pair overlap divided by the smaller radius (instability check)."""
+    worst = 0.0
+    for i in range(pair_start.size - 1):
+        for p in range(pair_start[i], pair_start[i + 1]):
+            j = pair_j[p]
+            dx = pos[i, 0] - pos[j, 0]
+            dy = pos[i, 1] - pos[j, 1]
+            dz = pos[i, 2] - pos[j, 2]
+            if periodic_z:
+                dz -= lz * math.floor(dz / lz + 0.5)
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ov = (radius[i] + radius[j] - d) / min(radius[i], radius[j])
+            if ov > worst:
+                worst = ov
+    return worst
+
+
+def pair_property_tables(youngs, poisson):
+    """Y* and G* for every material pair (a wall of infinite modulus is allowed)."""
+    n = len(youngs)
+    y_eff = np.zeros((n, n))
+    g_eff = np.zeros((n, n))
+    for a in range(n):
+        for b in range(n):
+            y_eff[a, b] = effective_youngs_modulus(youngs[a], poisson[a], youngs[b], poisson[b])
+            g_eff[a, b] = effective_shear_modulus(youngs[a], poisson[a], youngs[b], poisson[b])
+    return y_eff, g_eff
+
+
+__all__ = ["pair_forces", "wall_forces", "first_half", "second_half", "collect_events", "reduce_buffers",
+           "N_HIST", "N_EV"]

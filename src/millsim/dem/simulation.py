@@ -1,0 +1,498 @@
+"""The DEM driver: build a system, add particles and walls, run, attach loggers.
+
+    sim = Simulation(materials, ContactModel("hertz", rolling="epsd2"), gravity=(0, -9.81, 0))
+    sim.add_particles(positions, radii, material="steel")
+    sim.add_wall(Cylinder(0.4, "liner", angular_speed=3.0))
+    sim.attach(lambda s: print(s.time), every=0.01)
+    sim.run(1.0)
+
+Python is called once per block of steps (until a neighbour rebuild, a logger or a full event
+buffer), never per particle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from millsim._validation import InputError
+from millsim.dem import contact_laws as laws
+from millsim.dem.contact import ANTISYMMETRIC_COLUMNS, N_HIST, TOUCH_NONE
+from millsim.dem.events import CollisionEvents
+from millsim.dem.kernels import N_EV, WALL_CYLINDER, WALL_MESH, WALL_PLANE, collect_events, max_overlap_ratio, \
+    pair_property_tables
+from millsim.dem.materials import ContactModel, Materials
+from millsim.dem.neighbor import build_pairs, transfer_history
+from millsim.dem.state import KINDS, ParticleState
+from millsim.dem.step import STOP_EVENTS_FULL, STOP_NAN, STOP_REBUILD, run_block
+from millsim.dem.walls import Cylinder, Plane, TriangleMesh, build_triangle_grid, mesh_with_periodic_images
+
+
+class SimulationUnstable(RuntimeError):
+    """The run went unstable; the message names the cause and a suggested time step."""
+
+
+@dataclass
+class _Logger:
+    callback: object
+    every_steps: int
+    next_step: int
+
+
+class Simulation:
+    """A DEM system of spheres and walls.
+
+    Parameters
+    ----------
+    materials, contact: the material table and the contact laws.
+    gravity: (3,) m/s2.
+    periodic_z: (z_lo, z_hi) for a periodic boundary along z, or None.
+    time_step: s; None chooses ``time_step_fraction`` of the Rayleigh time of the smallest particle
+        (Hertz) or 1/20 of the shortest linear contact duration (linear, hysteretic laws).
+    skin: neighbour-list skin (m); None takes 0.25 of the smallest particle diameter (as LIGGGHTS).
+    max_overlap_fraction: a pair overlap beyond this fraction of the smaller radius stops the run.
+    """
+
+    def __init__(self, materials: Materials, contact: ContactModel | None = None, gravity=(0.0, 0.0, -9.81),
+                 periodic_z=None, time_step=None, time_step_fraction=0.2, skin=None, max_overlap_fraction=0.1,
+                 wall_slots=3, event_buffer_size=100_000, placement_tolerance=0.01, check_every=200):
+        self.materials = materials
+        self.contact = contact or ContactModel()
+        self.gravity = np.asarray(gravity, float)
+        if self.gravity.shape != (3,) or not np.all(np.isfinite(self.gravity)):
+            raise InputError(f"gravity = {gravity!r} is invalid: it must be a finite 3-vector (m/s2)")
+        self.periodic_z = None
+        if periodic_z is not None:
+            zlo, zhi = map(float, periodic_z)
+            if not zhi > zlo:
+                raise InputError(f"periodic_z = {periodic_z!r} is invalid: z_hi must exceed z_lo")
+            self.periodic_z = (zlo, zhi)
+        if time_step is not None and not (time_step > 0 and math.isfinite(time_step)):
+            raise InputError(f"time_step = {time_step!r} is invalid: it must be > 0 (s)")
+        if not 0 < time_step_fraction <= 1:
+            raise InputError(f"time_step_fraction = {time_step_fraction!r} is invalid: it must lie in (0, 1]")
+        self.requested_time_step = time_step
+        self.time_step_fraction = time_step_fraction
+        self.requested_skin = skin
+        self.max_overlap_fraction = float(max_overlap_fraction)
+        self.wall_slots = int(wall_slots)
+        self.placement_tolerance = float(placement_tolerance)
+        self.check_every = int(check_every)
+        self.state = ParticleState.empty()
+        self.walls = []
+        self.loggers = []
+        self.events = CollisionEvents()
+        self.time = 0.0
+        self.step = 0
+        self.n_rebuilds = 0
+        self.wall_contact_overflow = 0
+        self._next_id = 0
+        self._event_buffer = np.zeros((int(event_buffer_size), N_EV))
+        self._ready = False
+        self.time_step = None
+        self.skin = None
+
+    # ------------------------------------------------------------------ building
+    def add_particles(self, positions, radii, material, kind="ball", velocities=None, angular_velocities=None,
+                      component=0, fracture_energy=None, fixed=False):
+        """Add spheres; returns their persistent ids. Radii in m; ``kind`` "ball" or "rock"."""
+        pos = np.atleast_2d(np.asarray(positions, float))
+        n = pos.shape[0]
+        if pos.shape[1] != 3 or not np.all(np.isfinite(pos)):
+            raise InputError("positions must be a finite (N, 3) array (m)")
+        r = np.broadcast_to(np.asarray(radii, float), (n,)).copy()
+        bad = ~(r > 0) | ~np.isfinite(r)
+        if np.any(bad):
+            raise InputError(f"radius = {r[bad][0]!r} is invalid (particle {int(np.flatnonzero(bad)[0])}): it must be > 0 (m)")
+        mat_index = self.materials.index(material)
+        mat = self.materials.materials[material]
+        if kind not in KINDS:
+            raise InputError(f"kind = {kind!r} is invalid: choose one of {sorted(KINDS)}")
+        mass = mat.density * 4.0 / 3.0 * math.pi * r**3
+        new = ParticleState(
+            position=pos.copy(),
+            velocity=self._vec(velocities, n, "velocities"),
+            angular_velocity=self._vec(angular_velocities, n, "angular_velocities"),
+            force=np.zeros((n, 3)), torque=np.zeros((n, 3)), radius=r, mass=mass, inertia=0.4 * mass * r**2,
+            material=np.full(n, mat_index, np.int64), kind=np.full(n, KINDS[kind], np.int8),
+            component=np.broadcast_to(np.asarray(component, np.int32), (n,)).copy(),
+            fracture_energy=(np.full(n, np.nan) if fracture_energy is None
+                             else np.broadcast_to(np.asarray(fracture_energy, float), (n,)).copy()),
+            damage=np.zeros(n), fixed=np.broadcast_to(np.asarray(fixed, bool), (n,)).copy(),
+            particle_id=np.arange(self._next_id, self._next_id + n, dtype=np.int64))
+        if self.periodic_z is not None:
+            zlo, zhi = self.periodic_z
+            new.position[:, 2] = zlo + np.mod(new.position[:, 2] - zlo, zhi - zlo)
+        self._check_placement(new)
+        self._next_id += n
+        old_n = len(self.state)
+        self.state.append(new)
+        if self._ready:
+            self._resize_after_change(np.arange(old_n), len(self.state))
+        return new.particle_id.copy()
+
+    def remove_particles(self, particle_ids):
+        """Remove particles by id (contacts they were in end without an event)."""
+        ids = np.asarray(particle_ids, np.int64)
+        keep = ~np.isin(self.state.particle_id, ids)
+        index = np.flatnonzero(keep)
+        old_to_new = np.full(len(self.state), -1, np.int64)
+        old_to_new[index] = np.arange(index.size)
+        self._reindex(index, old_to_new)
+
+    def add_wall(self, wall):
+        """Add a Plane, Cylinder or TriangleMesh; returns its index (events name walls by it)."""
+        if not isinstance(wall, (Plane, Cylinder, TriangleMesh)):
+            raise InputError(f"add_wall takes a Plane, Cylinder or TriangleMesh, not {type(wall).__name__}")
+        self.materials.index(wall.material)
+        self.walls.append(wall)
+        self._ready = False
+        return len(self.walls) - 1
+
+    def attach(self, logger, every):
+        """Call ``logger(sim)`` every ``every`` seconds of simulated time (at the end of that step)."""
+        if not every > 0:
+            raise InputError(f"every = {every!r} is invalid: the logger interval must be > 0 (s)")
+        self.loggers.append(_Logger(logger, every, None))
+        return logger
+
+    @staticmethod
+    def _vec(v, n, name):
+        if v is None:
+            return np.zeros((n, 3))
+        arr = np.broadcast_to(np.asarray(v, float), (n, 3)).copy()
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"{name} must be finite")
+        return arr
+
+    def _check_placement(self, new):
+        pos = np.vstack([self.state.position, new.position])
+        rad = np.concatenate([self.state.radius, new.radius])
+        if pos.shape[0] < 2:
+            return
+        zlo, zhi = self.periodic_z or (0.0, 0.0)
+        start, pj = build_pairs(pos, rad, 0.0, self.periodic_z is not None, zlo, zhi)
+        worst = max_overlap_ratio(pos, rad, start, pj, self.periodic_z is not None, zhi - zlo)
+        if worst > self.placement_tolerance:
+            raise InputError(f"particles are placed overlapping by {100 * worst:.3g}% of the smaller radius; the "
+                             f"tolerance is placement_tolerance = {100 * self.placement_tolerance:g}%")
+
+    # ------------------------------------------------------------------ setup
+    def stability_time_step(self):
+        """The largest stable step (s): Rayleigh time (Hertz) or t_c/5 of the stiffest contact (linear)."""
+        return self._time_step_estimates()[1]
+
+    def _time_step_estimates(self):
+        """(recommended, stability bound) in s."""
+        st = self.state
+        dens, youngs, poisson = self.materials.property_arrays()
+        used = np.unique(st.material)
+        if self.contact.normal == "hertz":
+            t_r = min(laws.rayleigh_time_step(st.radius[st.material == m].min(), dens[m],
+                                              youngs[m] / (2 * (1 + poisson[m])), poisson[m]) for m in used)
+            return self.time_step_fraction * t_r, t_r
+        # linear laws: shortest contact duration over the used pairs, at the smallest particle
+        gamma, rest, mu, mur, kn = self.materials.tables()
+        y_eff, _ = pair_property_tables(youngs, poisson)
+        wall_mats = [self.materials.index(w.material) for w in self.walls]
+        t_c = math.inf
+        r_min = st.radius.min()
+        m_min = st.mass.min()
+        for a in used:
+            for b in list(used) + wall_mats:
+                m_eff = m_min / 2 if b in used else m_min
+                r_eff = r_min / 2 if b in used else r_min
+                k = kn[a, b] if kn[a, b] > 0 else laws.hooke_stiffness_from_velocity(
+                    y_eff[a, b], r_eff, m_eff, self.contact.characteristic_velocity)
+                if self.contact.normal == "hysteretic":
+                    k = k / rest[a, b] ** 2
+                t_c = min(t_c, laws.linear_contact_duration(k, m_eff, rest[a, b]))
+        return t_c / 20.0, t_c / 5.0
+
+    def _setup(self):
+        st = self.state
+        if len(st) == 0:
+            raise InputError("the simulation has no particles: add_particles before run")
+        names = list(self.materials.materials)
+        self.materials.check_pairs([names[m] for m in np.unique(st.material)], [w.material for w in self.walls])
+        recommended, bound = self._time_step_estimates()
+        if self.requested_time_step is not None:
+            if self.requested_time_step > bound:
+                raise InputError(f"time_step = {self.requested_time_step:.4g} s is above the stability bound "
+                                 f"{bound:.4g} s ({'Rayleigh time' if self.contact.normal == 'hertz' else 't_c/5'}); "
+                                 f"use at most {bound:.4g} s (recommended {recommended:.4g} s)")
+            self.time_step = float(self.requested_time_step)
+        else:
+            self.time_step = float(recommended)
+        self.skin = float(self.requested_skin) if self.requested_skin is not None else 0.5 * st.radius.min()
+        dens, youngs, poisson = self.materials.property_arrays()
+        self._y_eff, self._g_eff = pair_property_tables(youngs, poisson)
+        self._gamma, self._rest, self._mu, self._mur, self._kn = self.materials.tables(self.contact)
+        self._model = self.contact.as_array()
+        self._setup_walls()
+        self._n_threads = numba.get_num_threads()
+        n = len(st)
+        self._pair_start = np.zeros(n + 1, np.int64)
+        self._pair_j = np.zeros(0, np.int64)
+        self._hist = np.zeros((0, N_HIST))
+        self._touch = np.zeros(0, np.int8)
+        self._wall_slot_id = np.full(n * self.wall_slots, -1, np.int64)
+        self._wall_hist = np.zeros((n * self.wall_slots, N_HIST))
+        self._wall_touch = np.zeros(n * self.wall_slots, np.int8)
+        self._wall_normal = np.zeros((n * self.wall_slots, 3))
+        self._ready = True
+        self._rebuild(first=True)
+
+    def _setup_walls(self):
+        rows_t, geom, kin, mats = [], [], [], []
+        mesh_tris, mesh_meta, grid_starts, grid_tris = [], [], [], []
+        tri_offset = 0
+        grid_offset = 0
+        r_max = float(self.state.radius.max())
+        for w in self.walls:
+            g = np.zeros(7)
+            if isinstance(w, Plane):
+                rows_t.append(WALL_PLANE)
+                g[:3], g[3:6] = w.point, w.normal
+                k = w.rotation.as_row()
+            elif isinstance(w, Cylinder):
+                rows_t.append(WALL_CYLINDER)
+                g[:3], g[3:6], g[6] = w.origin, w.axis, w.radius
+                k = w.rotation.as_row()
+            else:
+                rows_t.append(WALL_MESH)
+                tri = w.triangles()
+                if self.periodic_z is not None:
+                    tri = mesh_with_periodic_images(tri, *self.periodic_z, margin=2.0 * r_max)
+                meta, start, tris = build_triangle_grid(tri, reach=1.01 * r_max, cell_size=max(2.0 * r_max, 1e-6))
+                meta[7] = grid_offset
+                g[0] = len(mesh_meta)
+                mesh_meta.append(meta)
+                mesh_tris.append(tri)
+                grid_starts.append(start)
+                grid_tris.append(tris + tri_offset)
+                tri_offset += len(tri)
+                grid_offset += start.size
+                k = w.rotation.as_row()
+            geom.append(g)
+            kin.append(k)
+            mats.append(self.materials.index(w.material))
+        self._wall_type = np.array(rows_t, np.int64)
+        self._wall_geom = np.array(geom).reshape(-1, 7)
+        self._wall_kin = np.array(kin).reshape(-1, 8)
+        self._wall_material = np.array(mats, np.int64)
+        self._mesh_tri = np.vstack(mesh_tris) if mesh_tris else np.zeros((1, 12))
+        self._mesh_tri_start = np.zeros(1, np.int64)
+        self._mesh_meta = np.vstack(mesh_meta) if mesh_meta else np.zeros((1, 8))
+        self._mesh_grid_start = np.concatenate(grid_starts) if grid_starts else np.zeros(2, np.int64)
+        self._mesh_grid_tris = np.concatenate(grid_tris) if grid_tris else np.zeros(1, np.int64)
+        nw = len(self.walls)
+        self.wall_force = np.zeros((nw, 3))
+        self.wall_torque = np.zeros((nw, 3))
+        self.wall_impulse = np.zeros((nw, 3))
+        self.wall_angular_impulse = np.zeros((nw, 3))
+        self.wall_work = np.zeros(nw)
+
+    # ------------------------------------------------------------------ neighbour list and reordering
+    def _rebuild(self, first=False):
+        st = self.state
+        zlo, zhi = self.periodic_z or (0.0, 0.0)
+        if self.periodic_z is not None:
+            st.position[:, 2] = zlo + np.mod(st.position[:, 2] - zlo, zhi - zlo)
+        self._sort_for_locality()
+        start, pj = build_pairs(st.position, st.radius, self.skin, self.periodic_z is not None, zlo, zhi)
+        hist = np.zeros((pj.size, N_HIST))
+        touch = np.zeros(pj.size, np.int8)
+        if self._pair_j.size:
+            identity = getattr(self, "_pending_index", None)
+            if identity is None:
+                identity = np.arange(len(st), dtype=np.int64)
+            transfer_history(self._pair_start, self._pair_j, self._hist, self._touch, identity, start, pj, hist,
+                             touch, ANTISYMMETRIC_COLUMNS)
+        self._pending_index = None
+        self._pair_start, self._pair_j, self._hist, self._touch = start, pj, hist, touch
+        self._pos_ref = st.position.copy()
+        self._pair_chunks = _balanced_chunks(start, self._n_threads)
+        self._wall_chunks = np.linspace(0, len(st), min(len(st), 8 * self._n_threads) + 1).astype(np.int64)
+        nb = self._pair_chunks.size - 1
+        self._force_buf = np.zeros((nb, len(st), 3))
+        self._torque_buf = np.zeros((nb, len(st), 3))
+        nw = max(len(self.walls), 1)
+        self._wall_force_buf = np.zeros((self._wall_chunks.size - 1, nw, 3))
+        self._wall_torque_buf = np.zeros((self._wall_chunks.size - 1, nw, 3))
+        self.n_rebuilds += 1
+
+    def _sort_for_locality(self):
+        """Reorder particles along a coarse cell grid so that neighbours sit close in memory."""
+        st = self.state
+        n = len(st)
+        if n < 2:
+            return
+        h = 4.0 * float(np.median(st.radius)) + self.skin
+        cell = np.floor((st.position - st.position.min(axis=0)) / h).astype(np.int64)
+        dims = cell.max(axis=0) + 1
+        key = (cell[:, 2] * dims[1] + cell[:, 1]) * dims[0] + cell[:, 0]
+        order = np.argsort(key, kind="stable")
+        if np.all(order == np.arange(n)):
+            return
+        old_to_new = np.empty(n, np.int64)
+        old_to_new[order] = np.arange(n)
+        self._reindex(order, old_to_new, rebuild=False)
+
+    def _reindex(self, index, old_to_new, rebuild=True):
+        """Apply a reordering/removal to particles, wall-contact slots and (lazily) pair history."""
+        st = self.state
+        st.take(index)
+        if self._ready:
+            k = self.wall_slots
+            rows = (index[:, None] * k + np.arange(k)[None, :]).ravel()
+            self._wall_slot_id = self._wall_slot_id[rows].copy()
+            self._wall_hist = self._wall_hist[rows].copy()
+            self._wall_touch = self._wall_touch[rows].copy()
+            self._wall_normal = self._wall_normal[rows].copy()
+            prev = getattr(self, "_pending_index", None)
+            self._pending_index = old_to_new if prev is None else np.where(prev >= 0, old_to_new[np.maximum(prev, 0)], -1)
+            if rebuild:
+                self._rebuild()
+
+    def _resize_after_change(self, old_index, n_new):
+        k = self.wall_slots
+        extra = n_new - old_index.size
+        self._wall_slot_id = np.concatenate([self._wall_slot_id, np.full(extra * k, -1, np.int64)])
+        self._wall_hist = np.vstack([self._wall_hist, np.zeros((extra * k, N_HIST))])
+        self._wall_touch = np.concatenate([self._wall_touch, np.zeros(extra * k, np.int8)])
+        self._wall_normal = np.vstack([self._wall_normal, np.zeros((extra * k, 3))])
+        prev = getattr(self, "_pending_index", None)
+        self._pending_index = np.arange(old_index.size, dtype=np.int64) if prev is None else prev
+        self._rebuild()
+
+    # ------------------------------------------------------------------ running
+    def run(self, duration=None, steps=None):
+        """Advance by ``duration`` seconds (or a number of ``steps``)."""
+        if not self._ready:
+            self._setup()
+        dt = self.time_step
+        if steps is None:
+            if duration is None or not duration >= 0:
+                raise InputError(f"duration = {duration!r} is invalid: it must be >= 0 (s)")
+            steps = int(round(duration / dt))
+        end_step = self.step + int(steps)
+        for lg in self.loggers:
+            if lg.next_step is None:
+                lg.next_step = self.step + max(1, int(round(lg.every_steps / dt)))
+        while self.step < end_step:
+            target = end_step
+            for lg in self.loggers:
+                target = min(target, lg.next_step)
+            target = min(target, self.step + self.check_every - (self.step % self.check_every))
+            self._advance(target - self.step)
+            if self.step % self.check_every == 0:
+                self._check_stability()
+            for lg in self.loggers:
+                if self.step >= lg.next_step:
+                    lg.callback(self)
+                    lg.next_step += max(1, int(round(lg.every_steps / dt)))
+
+    def _advance(self, n_steps):
+        st = self.state
+        zlo, zhi = self.periodic_z or (0.0, 0.0)
+        done_total = 0
+        overflow = np.zeros(1, np.int64)
+        while done_total < n_steps:
+            done, reason, n_ev = run_block(
+                n_steps - done_total, self.step, self.time_step, self.time, self.skin, self.gravity, st.position,
+                st.velocity, st.angular_velocity, st.force, st.torque, st.radius, st.mass, st.inertia, st.material,
+                st.fixed, st.particle_id, self._pos_ref, self._pair_start, self._pair_j, self._hist, self._touch,
+                self._wall_type, self._wall_geom, self._wall_kin, self._wall_material, self._mesh_tri,
+                self._mesh_tri_start, self._mesh_meta, self._mesh_grid_start, self._mesh_grid_tris,
+                self._wall_slot_id, self._wall_hist, self._wall_touch, self._wall_normal, self.wall_slots,
+                self._y_eff, self._g_eff, self._gamma, self._rest, self._mu, self._mur, self._kn, self._model,
+                self.periodic_z is not None, zlo, zhi - zlo, self._pair_chunks, self._wall_chunks, self._force_buf,
+                self._torque_buf, self._wall_force_buf, self._wall_torque_buf, self.wall_force, self.wall_torque,
+                self.wall_impulse, self.wall_angular_impulse, self.wall_work, self._event_buffer, 0, overflow)
+            done_total += done
+            self.step += done
+            self.time += done * self.time_step
+            if n_ev:
+                self.events.append(self._event_buffer[:n_ev].copy())
+            if reason == STOP_EVENTS_FULL:
+                self._flush_pending_events()
+            elif reason == STOP_NAN:
+                raise SimulationUnstable(self._instability_message("a position or velocity became NaN"))
+            elif reason == STOP_REBUILD:
+                self._rebuild()
+        self.wall_contact_overflow += int(overflow[0])
+
+    def _flush_pending_events(self):
+        while True:
+            k = collect_events(self._pair_start, self._pair_j, self._hist, self._touch, self._wall_hist,
+                               self._wall_touch, self._wall_slot_id, self.wall_slots, self.state.particle_id,
+                               self.state.mass, self.state.radius, self.time, self._event_buffer)
+            if k:
+                self.events.append(self._event_buffer[:k].copy())
+            if k < self._event_buffer.shape[0]:
+                return
+
+    def _check_stability(self):
+        st = self.state
+        if not (np.all(np.isfinite(st.position)) and np.all(np.isfinite(st.velocity))):
+            raise SimulationUnstable(self._instability_message("a position or velocity became NaN"))
+        zlo, zhi = self.periodic_z or (0.0, 0.0)
+        worst = max_overlap_ratio(st.position, st.radius, self._pair_start, self._pair_j,
+                                  self.periodic_z is not None, zhi - zlo)
+        if worst > self.max_overlap_fraction:
+            raise SimulationUnstable(self._instability_message(
+                f"a pair overlap reached {100 * worst:.3g}% of the smaller radius "
+                f"(max_overlap_fraction = {100 * self.max_overlap_fraction:g}%)"))
+
+    def _instability_message(self, cause):
+        recommended, bound = self._time_step_estimates()
+        return (f"simulation unstable at t = {self.time:.6g} s (step {self.step}): {cause}. Time step "
+                f"{self.time_step:.4g} s; try {0.5 * min(self.time_step, recommended):.4g} s, or stiffer contacts if "
+                f"the overlaps are too large. Results up to this point are kept (events, loggers, state).")
+
+    # ------------------------------------------------------------------ measures
+    def kinetic_energy(self):
+        st = self.state
+        return float(0.5 * np.sum(st.mass * np.sum(st.velocity**2, axis=1))
+                     + 0.5 * np.sum(st.inertia * np.sum(st.angular_velocity**2, axis=1)))
+
+    def potential_energy(self):
+        """Gravitational potential energy -sum m g . x (J), relative to the origin."""
+        st = self.state
+        return float(-np.sum(st.mass * (st.position @ self.gravity)))
+
+    def contact_work_in_progress(self):
+        """Energy (J) dissipated or stored so far by contacts that have not ended (not yet events)."""
+        from millsim.dem.contact import H_E_NORMAL, H_E_ROLLING, H_E_TANGENTIAL
+
+        if not self._ready:
+            return 0.0
+        cols = [H_E_NORMAL, H_E_TANGENTIAL, H_E_ROLLING]
+        active = self._touch != TOUCH_NONE
+        w_active = self._wall_touch != TOUCH_NONE
+        return float(self._hist[active][:, cols].sum() + self._wall_hist[w_active][:, cols].sum())
+
+    def n_contacts(self):
+        return int(np.count_nonzero(self._touch)) + int(np.count_nonzero(self._wall_touch))
+
+    def memory_bytes(self):
+        """Bytes held in particle, neighbour, history and buffer arrays."""
+        arrays = [self._pair_start, self._pair_j, self._hist, self._touch, self._wall_slot_id, self._wall_hist,
+                  self._wall_touch, self._wall_normal, self._force_buf, self._torque_buf, self._pos_ref]
+        return self.state.nbytes() + sum(a.nbytes for a in arrays)
+
+
+def _balanced_chunks(pair_start, n_chunks):
+    """Split particles into ``n_chunks`` ranges with about equal numbers of pairs (and particles)."""
+    n = pair_start.size - 1
+    if n == 0:
+        return np.zeros(2, np.int64)
+    work = pair_start.astype(float) + np.arange(n + 1)  # pairs plus one unit per particle
+    targets = np.linspace(0, work[-1], n_chunks + 1)
+    bounds = np.searchsorted(work, targets).astype(np.int64)
+    bounds[0], bounds[-1] = 0, n
+    return np.unique(bounds)

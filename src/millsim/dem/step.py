@@ -1,0 +1,79 @@
+"""The compiled step loop: runs steps until a neighbour rebuild, a logger, a full event buffer or the end.
+
+Python calls :func:`run_block` once per block of steps, never per particle or per step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from millsim.dem.kernels import collect_events, first_half, pair_forces, reduce_buffers, second_half, wall_forces
+
+STOP_DONE = 0
+STOP_REBUILD = 1
+STOP_EVENTS_FULL = 2
+STOP_NAN = 3
+
+
+@njit(cache=True)
+def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, torque, radius, mass, inertia,
+              material, fixed, particle_id, pos_ref, pair_start, pair_j, hist, touch, wall_type, wall_geom, wall_kin,
+              wall_material, mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_slot_id,
+              wall_hist, wall_touch, wall_normal, n_slots, y_eff, g_eff, gamma, rest, mu, mur, kn, model, periodic_z,
+              zlo, lz, pair_chunks, wall_chunks, force_buf, torque_buf, wall_force_buf, wall_torque_buf, wall_force,
+              wall_torque, wall_impulse, wall_angular_impulse, wall_work, events, n_events, overflow):
+    """Advance up to ``n_steps``; returns (steps done, stop reason, events now in the buffer).
+
+    Accumulates per wall: force and torque of the last step, their time integrals (impulse and
+    angular impulse about the wall's origin) and the work the wall's rotation did (torque . Omega dt).
+    """
+    half_skin_sq = 0.25 * skin * skin
+    n_walls = wall_type.size
+    pair_ended = np.zeros(pair_chunks.size - 1, np.int64)
+    wall_ended = np.zeros(wall_chunks.size - 1, np.int64)
+    wall_over = np.zeros(wall_chunks.size - 1, np.int64)
+    for s in range(n_steps):
+        time = time0 + (s + 1) * dt
+        max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref)
+        # advance wall angles to the new time
+        for w in range(n_walls):
+            wall_kin[w, 7] += wall_kin[w, 6] * dt
+        pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, hist, touch, y_eff, g_eff, gamma,
+                    rest, mu, mur, kn, model, dt, time, periodic_z, lz, pair_chunks, force_buf, torque_buf, pair_ended)
+        reduce_buffers(force_buf, torque_buf, force, torque)
+        if n_walls > 0:
+            wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, wall_kin, wall_material,
+                        mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_slot_id,
+                        wall_hist, wall_touch, wall_normal, n_slots, y_eff, g_eff, gamma, rest, mu, mur, kn, model,
+                        dt, time, periodic_z, zlo, lz, wall_chunks, force, torque, wall_force_buf, wall_torque_buf,
+                        wall_ended, wall_over)
+            for w in range(n_walls):
+                for a in range(3):
+                    f = 0.0
+                    t = 0.0
+                    for c in range(wall_force_buf.shape[0]):
+                        f += wall_force_buf[c, w, a]
+                        t += wall_torque_buf[c, w, a]
+                    wall_force[w, a] = f
+                    wall_torque[w, a] = t
+                    wall_impulse[w, a] += f * dt
+                    wall_angular_impulse[w, a] += t * dt
+                om = wall_kin[w, 6]
+                wall_work[w] += om * (wall_torque[w, 0] * wall_kin[w, 3] + wall_torque[w, 1] * wall_kin[w, 4]
+                                      + wall_torque[w, 2] * wall_kin[w, 5]) * dt
+            overflow[0] += wall_over.sum()
+        second_half(vel, omega, force, torque, mass, inertia, gravity, dt, fixed)
+        if pair_ended.sum() + wall_ended.sum() > 0:
+            k = collect_events(pair_start, pair_j, hist, touch, wall_hist, wall_touch, wall_slot_id, n_slots,
+                               particle_id, mass, radius, time, events[n_events:])
+            n_events += min(k, events.shape[0] - n_events)
+            if n_events >= events.shape[0]:
+                return s + 1, STOP_EVENTS_FULL, n_events
+        if not math.isfinite(max_d2):
+            return s + 1, STOP_NAN, n_events
+        if max_d2 > half_skin_sq:
+            return s + 1, STOP_REBUILD, n_events
+    return n_steps, STOP_DONE, n_events

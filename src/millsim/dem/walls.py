@@ -1,0 +1,202 @@
+"""Walls: planes, the inside of a cylinder and triangle meshes, with prescribed rotation.
+
+Every wall has a material (for the contact-pair table) and a :class:`Rotation`: an explicit origin,
+axis and angular speed (rad/s). A mesh is stored in its own body frame and the particles are taken
+into that frame, so a rotating liner is never re-meshed or re-binned. A plane may rotate only about
+its own normal, a cylinder only about its own axis: the wall's surface then moves in its own plane
+and its shape does not change, which is what a drum end wall or shell does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from millsim._validation import InputError
+
+
+def _unit(name, v):
+    v = np.asarray(v, float)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise InputError(f"{name} = {v.tolist()!r} is invalid: it must be a finite 3-vector")
+    norm = np.linalg.norm(v)
+    if norm == 0:
+        raise InputError(f"{name} = {v.tolist()!r} is invalid: it must be non-zero")
+    return v / norm
+
+
+@dataclass
+class Rotation:
+    """Rotation of a wall about an explicit axis through ``origin`` at ``angular_speed`` (rad/s, right hand)."""
+
+    origin: tuple = (0.0, 0.0, 0.0)
+    axis: tuple = (0.0, 0.0, 1.0)
+    angular_speed: float = 0.0
+    angle: float = 0.0
+
+    def __post_init__(self):
+        self.origin = np.asarray(self.origin, float)
+        self.axis = _unit("rotation axis", self.axis)
+        if not math.isfinite(self.angular_speed):
+            raise InputError(f"angular_speed = {self.angular_speed!r} is invalid: it must be finite (rad/s)")
+
+    def as_row(self):
+        return np.array([*self.origin, *self.axis, self.angular_speed, self.angle])
+
+
+@dataclass
+class Plane:
+    """The half-space boundary through ``point`` with unit ``normal`` pointing into the particles' side."""
+
+    point: tuple
+    normal: tuple
+    material: str
+    rotation: Rotation = field(default_factory=Rotation)
+    name: str = "plane"
+
+    def __post_init__(self):
+        self.point = np.asarray(self.point, float)
+        self.normal = _unit("plane normal", self.normal)
+        if self.rotation.angular_speed != 0 and abs(abs(self.normal @ self.rotation.axis) - 1) > 1e-9:
+            raise InputError("a rotating plane must rotate about its own normal (rotation axis parallel to normal)")
+
+
+@dataclass
+class Cylinder:
+    """The inside of a circular cylinder (infinite along its axis), radius in m."""
+
+    radius: float
+    material: str
+    origin: tuple = (0.0, 0.0, 0.0)
+    axis: tuple = (0.0, 0.0, 1.0)
+    angular_speed: float = 0.0
+    name: str = "cylinder"
+
+    def __post_init__(self):
+        if not (self.radius > 0 and math.isfinite(self.radius)):
+            raise InputError(f"cylinder radius = {self.radius!r} is invalid: it must be > 0 (m)")
+        self.origin = np.asarray(self.origin, float)
+        self.axis = _unit("cylinder axis", self.axis)
+
+    @property
+    def rotation(self):
+        return Rotation(self.origin, self.axis, self.angular_speed)
+
+
+@dataclass
+class TriangleMesh:
+    """A triangle mesh (vertices (V, 3) in m, faces (F, 3) vertex indices), normals facing the particles.
+
+    Checked on construction: finite vertices, valid indices, no degenerate triangle (area below
+    ``1e-12`` of the squared bounding-box size), and consistent orientation (each interior edge is
+    traversed in opposite directions by its two triangles).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    material: str
+    rotation: Rotation = field(default_factory=Rotation)
+    name: str = "mesh"
+
+    def __post_init__(self):
+        v = np.asarray(self.vertices, float)
+        f = np.asarray(self.faces, np.int64)
+        if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(v)):
+            raise InputError(f"mesh {self.name!r}: vertices must be a finite (V, 3) array")
+        if f.ndim != 2 or f.shape[1] != 3 or f.size == 0:
+            raise InputError(f"mesh {self.name!r}: faces must be a non-empty (F, 3) array of vertex indices")
+        if f.min() < 0 or f.max() >= len(v):
+            raise InputError(f"mesh {self.name!r}: face indices must lie in [0, {len(v) - 1}]")
+        tri = v[f]
+        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        area2 = np.linalg.norm(cross, axis=1)
+        scale = np.ptp(v, axis=0).max()
+        bad = np.flatnonzero(area2 <= 1e-12 * scale**2)
+        if bad.size:
+            raise InputError(f"mesh {self.name!r}: triangle {int(bad[0])} is degenerate (zero area); "
+                             f"{bad.size} such triangles in all")
+        check_consistent_orientation(f, self.name)
+        self.vertices, self.faces = v, f
+        self.normals = cross / area2[:, None]
+
+    def triangles(self):
+        """(F, 12) rows: the three vertices, then the unit normal."""
+        return np.hstack([self.vertices[self.faces].reshape(-1, 9), self.normals])
+
+    @classmethod
+    def from_stl(cls, path, material, rotation=None, scale=1.0, name=None):
+        """Read an STL file with trimesh; ``scale`` converts its units to m (0.001 for mm)."""
+        import trimesh
+
+        mesh = trimesh.load_mesh(path, process=True)
+        return cls(np.asarray(mesh.vertices) * scale, np.asarray(mesh.faces), material, rotation or Rotation(),
+                   name or str(path))
+
+
+def check_consistent_orientation(faces, name="mesh"):
+    """Raise InputError if two triangles sharing an edge traverse it in the same direction."""
+    f = np.asarray(faces, np.int64)
+    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    keys = edges[:, 0] * (f.max() + 1) + edges[:, 1]
+    uniq, counts = np.unique(keys, return_counts=True)
+    if np.any(counts > 1):
+        k = uniq[counts > 1][0]
+        a, b = divmod(int(k), int(f.max() + 1))
+        raise InputError(f"mesh {name!r}: inconsistent normals: edge ({a}, {b}) is traversed the same way by two "
+                         "triangles (flip one so that all normals face the particles)")
+
+
+def mesh_with_periodic_images(tri, zlo, zhi, margin):
+    """Add copies of the triangles within ``margin`` of the periodic z ends, shifted by the period."""
+    lz = zhi - zlo
+    z = tri[:, [2, 5, 8]]
+    near_lo = z.min(axis=1) < zlo + margin
+    near_hi = z.max(axis=1) > zhi - margin
+    out = [tri]
+    for sel, shift in ((near_lo, lz), (near_hi, -lz)):
+        t = tri[sel].copy()
+        t[:, [2, 5, 8]] += shift
+        out.append(t)
+    return np.vstack(out)
+
+
+def build_triangle_grid(tri, reach, cell_size):
+    """Static cell grid of a mesh in its body frame: each cell lists the triangles within ``reach`` of it.
+
+    Returns (meta row: lo(3), h, nx, ny, nz, 0; cell_start; cell_triangles).
+    """
+    verts = tri[:, :9].reshape(-1, 3, 3)
+    lo = verts.min(axis=(0, 1)) - reach
+    hi = verts.max(axis=(0, 1)) + reach
+    h = float(cell_size)
+    dims = np.maximum(1, np.ceil((hi - lo) / h).astype(np.int64))
+    if np.prod(dims) > 50_000_000:
+        raise InputError("the mesh grid would need more than 5e7 cells: the mesh is too large for its smallest particles")
+    tmin = verts.min(axis=1) - reach
+    tmax = verts.max(axis=1) + reach
+    c0 = np.clip(np.floor((tmin - lo) / h).astype(np.int64), 0, dims - 1)
+    c1 = np.clip(np.floor((tmax - lo) / h).astype(np.int64), 0, dims - 1)
+    cells, owners = [], []
+    for t in range(len(tri)):
+        xs = np.arange(c0[t, 0], c1[t, 0] + 1)
+        ys = np.arange(c0[t, 1], c1[t, 1] + 1)
+        zs = np.arange(c0[t, 2], c1[t, 2] + 1)
+        gz, gy, gx = np.meshgrid(zs, ys, xs, indexing="ij")
+        ids = ((gz * dims[1] + gy) * dims[0] + gx).ravel()
+        # keep only the cells that the (expanded) triangle plane actually passes near
+        centres = lo + (np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1) + 0.5) * h
+        dist = np.abs((centres - verts[t, 0]) @ tri[t, 9:12])
+        keep = dist <= reach + 0.5 * math.sqrt(3) * h
+        cells.append(ids[keep])
+        owners.append(np.full(keep.sum(), t, np.int64))
+    cells = np.concatenate(cells)
+    owners = np.concatenate(owners)
+    order = np.argsort(cells, kind="stable")
+    n_cells = int(np.prod(dims))
+    counts = np.bincount(cells, minlength=n_cells)
+    start = np.zeros(n_cells + 1, np.int64)
+    np.cumsum(counts, out=start[1:])
+    meta = np.array([*lo, h, *dims, 0.0])
+    return meta, start, owners[order]
