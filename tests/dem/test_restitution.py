@@ -13,6 +13,14 @@ R = 0.005
 LAWS = ["linear", "hertz", "hysteretic"]
 
 
+def run_until_separated(sim, max_chunks=200):
+    # a hysteretic contact at low e separates slowly after its force has vanished
+    for _ in range(max_chunks):
+        sim.run(steps=2000)
+        if len(sim.events):
+            return
+
+
 def _dt(normal, e, mats):
     # resolve each contact finely so that the test measures the law, not the integrator: the
     # damping force jumps at first touch, so the error falls only as 1/steps (0.1-hertz: -2.3 % at
@@ -30,7 +38,7 @@ def test_sphere_sphere_restitution_in_equals_out(normal, e):
     mats = steel(e=e, mu=0.0, kn=2e5 if normal != "hertz" else 0.0)
     sim = make_sim(mats, normal, time_step=_dt(normal, e, mats))
     sim.add_particles([[0, 0, 0], [2 * R + 1e-4, 0, 0]], R, "steel", velocities=[[1, 0, 0], [-1, 0, 0]])
-    sim.run(steps=2000)
+    run_until_separated(sim)
     assert len(sim.events) == 1
     v_rel = sim.state.velocity[1, 0] - sim.state.velocity[0, 0]
     assert v_rel / 2.0 == pytest.approx(e, rel=0.01)
@@ -45,7 +53,7 @@ def test_sphere_wall_restitution_in_equals_out(normal, e):
     sim = make_sim(mats, normal, time_step=_dt(normal, e, mats) / 2)
     sim.add_wall(Plane((0, 0, 0), (0, 0, 1), "wall"))
     sim.add_particles([[0, 0, R + 1e-4]], R, "steel", velocities=[[0, 0, -1.5]])
-    sim.run(steps=4000)
+    run_until_separated(sim)
     assert len(sim.events) == 1 and sim.events["j"][0] == -1.0
     assert sim.state.velocity[0, 2] / 1.5 == pytest.approx(e, rel=0.01)
 
