@@ -121,24 +121,22 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
     sx -= sn * nx
     sy -= sn * ny
     sz -= sn * nz
-    ftx = -k_t * sx
-    fty = -k_t * sy
-    ftz = -k_t * sz
+    # spring plus dashpot, and the Coulomb limit on their sum (LIGGGHTS caps the spring alone and
+    # adds the dashpot below the limit, which lets a fast first touch exceed mu F_n)
+    ftx = -k_t * sx - c_t * vtx
+    fty = -k_t * sy - c_t * vty
+    ftz = -k_t * sz - c_t * vtz
     ft_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
     ft_max = mu * abs_fn
     if ft_mag > ft_max:
-        if ft_mag > 0.0:
-            ratio = ft_max / ft_mag
-            ftx *= ratio
-            fty *= ratio
-            ftz *= ratio
-            sx = -ftx / k_t
-            sy = -fty / k_t
-            sz = -ftz / k_t
-    else:
-        ftx -= c_t * vtx
-        fty -= c_t * vty
-        ftz -= c_t * vtz
+        ratio = ft_max / ft_mag
+        ftx *= ratio
+        fty *= ratio
+        ftz *= ratio
+        # sliding: the spring holds the limiting force
+        sx = -ftx / k_t
+        sy = -fty / k_t
+        sz = -ftz / k_t
     hist[row, H_SHEAR] = sx
     hist[row, H_SHEAR + 1] = sy
     hist[row, H_SHEAR + 2] = sz
