@@ -79,7 +79,11 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, his
                 d = math.sqrt(rsq)
                 nx, ny, nz = dx / d, dy / d, dz / d
                 delta = rsum - d
-                vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz)
+                # lever arms to one common contact point (arm_i + arm_j = d), so that the pair's
+                # torques conserve angular momentum exactly
+                arm_i = ri - 0.5 * delta
+                arm_j = rj - 0.5 * delta
+                vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, arm_i, arm_j, nx, ny, nz)
                 mj = material[j]
                 m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
                 r_eff = ri * rj / rsum
@@ -104,12 +108,12 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, his
                 cx = ny * ftz - nz * fty
                 cy = nz * ftx - nx * ftz
                 cz = nx * fty - ny * ftx
-                tb[i, 0] += -ri * cx - mrx
-                tb[i, 1] += -ri * cy - mry
-                tb[i, 2] += -ri * cz - mrz
-                tb[j, 0] += -rj * cx + mrx
-                tb[j, 1] += -rj * cy + mry
-                tb[j, 2] += -rj * cz + mrz
+                tb[i, 0] += -arm_i * cx - mrx
+                tb[i, 1] += -arm_i * cy - mry
+                tb[i, 2] += -arm_i * cz - mrz
+                tb[j, 0] += -arm_j * cx + mrx
+                tb[j, 1] += -arm_j * cy + mry
+                tb[j, 2] += -arm_j * cz + mrz
         ended_count[c] = n_ended
 
 
@@ -346,10 +350,11 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 wvx = om * (kin[4] * oz - kin[5] * oy)
                 wvy = om * (kin[5] * ox - kin[3] * oz)
                 wvz = om * (kin[3] * oy - kin[4] * ox)
-                # particle surface velocity at the contact: v_i - R_i omega_i x n
-                vrx = vel[i, 0] - ri * (omega[i, 1] * nz - omega[i, 2] * ny) - wvx
-                vry = vel[i, 1] - ri * (omega[i, 2] * nx - omega[i, 0] * nz) - wvy
-                vrz = vel[i, 2] - ri * (omega[i, 0] * ny - omega[i, 1] * nx) - wvz
+                # particle surface velocity at the contact point (arm = distance to it): v_i - a omega_i x n
+                arm = cand_d[k]
+                vrx = vel[i, 0] - arm * (omega[i, 1] * nz - omega[i, 2] * ny) - wvx
+                vry = vel[i, 1] - arm * (omega[i, 2] * nx - omega[i, 0] * nz) - wvy
+                vrz = vel[i, 2] - arm * (omega[i, 0] * ny - omega[i, 1] * nx) - wvz
                 wrx = omega[i, 0] - om * kin[3]
                 wry = omega[i, 1] - om * kin[4]
                 wrz = omega[i, 2] - om * kin[5]
@@ -370,9 +375,9 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 cx = ny * ftz - nz * fty
                 cy = nz * ftx - nx * ftz
                 cz = nx * fty - ny * ftx
-                torque[i, 0] += -ri * cx - mrx
-                torque[i, 1] += -ri * cy - mry
-                torque[i, 2] += -ri * cz - mrz
+                torque[i, 0] += -arm * cx - mrx
+                torque[i, 1] += -arm * cy - mry
+                torque[i, 2] += -arm * cz - mrz
                 # reaction on the wall: force -F at the contact point, torque about its origin
                 wfb[w, 0] -= fx
                 wfb[w, 1] -= fy

@@ -1,0 +1,82 @@
+"""Energy and momentum: elastic drift, the event energy balance, momentum in a periodic box."""
+
+import numpy as np
+import pytest
+
+from millsim.dem import Plane
+from tests.dem.conftest import make_sim, steel
+
+R = 0.005
+
+
+def box_walls(sim, half=0.05, z_walls=True):
+    for axis in range(3 if z_walls else 2):
+        for sign in (1, -1):
+            normal = np.zeros(3)
+            normal[axis] = sign
+            sim.add_wall(Plane(-half * normal, normal, "wall"))
+
+
+def gas(n_side=5, spacing=0.016, speed=1.0, seed=3):
+    g = (np.arange(n_side) - (n_side - 1) / 2) * spacing
+    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    rng = np.random.default_rng(seed)
+    vel = rng.normal(0, speed, pos.shape)
+    return pos, vel
+
+
+def test_elastic_frictionless_box_drifts_less_than_0p1_percent_over_1000_collisions():
+    mats = steel(e=1.0, mu=0.0, youngs=1e9)
+    sim = make_sim(mats, "hertz", time_step_fraction=0.1)
+    box_walls(sim)
+    pos, vel = gas()
+    sim.add_particles(pos, R, "steel", velocities=vel)
+    e0 = sim.kinetic_energy()
+    while len(sim.events) < 1000:
+        sim.run(0.01)
+    assert sim.n_contacts() >= 0
+    assert abs(sim.kinetic_energy() + sim.contact_work_in_progress() - e0) / e0 < 1e-3
+    # and the elastic contacts dissipated next to nothing
+    assert abs(sim.events.dissipated_energy) / e0 < 1e-3
+
+
+@pytest.mark.parametrize("normal, rolling", [("hertz", "epsd2"), ("linear", "cdt"), ("hysteretic", "epsd")])
+def test_event_dissipation_equals_loss_of_mechanical_energy(normal, rolling):
+    # Velocity Verlet's kinetic energy differs from the exact one by O(dt^2 F^2/m) in each step of a
+    # multi-contact system, which the contact works cannot see: at 20 steps per contact (Hertz at 10 %
+    # of the Rayleigh time) the balance closes to 1-3 %, at 70 to 0.2-0.3 %. Resolve the contacts.
+    mats = steel(e=0.5, mu=0.4, mur=0.05, youngs=1e9, kn=2e5 if normal != "hertz" else 0.0)
+    step = dict(time_step_fraction=0.03) if normal == "hertz" else dict(time_step=2e-6)
+    sim = make_sim(mats, normal, rolling=rolling, gravity=(0, 0, -9.81), **step)
+    box_walls(sim)
+    pos, vel = gas(speed=0.8)
+    sim.add_particles(pos, R, "steel", velocities=vel)
+    e0 = sim.kinetic_energy() + sim.potential_energy()
+    sim.run(0.4)
+    loss = e0 - (sim.kinetic_energy() + sim.potential_energy())
+    dissipated = sim.events.dissipated_energy + sim.contact_work_in_progress()
+    assert len(sim.events) > 500
+    assert loss > 0.5 * sim.kinetic_energy()  # a real test: most energy was lost
+    assert dissipated == pytest.approx(loss, rel=0.005)
+
+
+def test_momentum_conserved_to_round_off_in_a_periodic_box():
+    mats = steel(e=0.5, mu=0.5, mur=0.1, youngs=1e9)
+    sim = make_sim(mats, "hertz", rolling="epsd2", periodic_z=(-0.04, 0.04), time_step_fraction=0.1)
+    pos, vel = gas(n_side=5, spacing=0.0105)
+    sim.add_particles(pos, R, "steel", velocities=vel, angular_velocities=vel * 50)
+    st = sim.state
+
+    def momenta():
+        p = (st.mass[:, None] * st.velocity).sum(0)
+        lz = np.sum(st.mass * (st.position[:, 0] * st.velocity[:, 1] - st.position[:, 1] * st.velocity[:, 0])
+                    + st.inertia * st.angular_velocity[:, 2])
+        return p, lz
+
+    p0, l0 = momenta()
+    sim.run(0.05)
+    p1, l1 = momenta()
+    assert len(sim.events) > 50
+    scale = np.sum(st.mass * np.linalg.norm(st.velocity, axis=1))
+    np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-12 * scale)
+    assert l1 == pytest.approx(l0, abs=1e-12 * scale * 0.05)
