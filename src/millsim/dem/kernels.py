@@ -248,6 +248,7 @@ def _rotate(x, y, z, ux, uy, uz, c, s):
 
 
 MAX_WALL_CANDIDATES = 16
+SMOOTH_FACET_COS = math.cos(math.radians(15.0))
 
 
 @njit(cache=True, parallel=True)
@@ -429,8 +430,9 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
 
     The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis).
     Candidates are sorted face first, then edge, then vertex; an edge or vertex contact is dropped
-    when its closest point lies on a triangle already in contact (a shared edge or vertex), so a
-    flat surface split into triangles acts as one plane and a convex edge as one contact.
+    when its closest point lies on a triangle already in contact (a shared edge or vertex) or in the
+    plane of a face already in contact, so a flat surface split into triangles acts as one plane, a
+    convex edge as one contact and a concave corner as its faces.
     """
     ox, oy, oz = kin[0], kin[1], kin[2]
     ux, uy, uz = kin[3], kin[4], kin[5]
@@ -473,25 +475,56 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
             if kind > 0:
                 dup = False
                 for m in range(first, nc):
-                    if _point_on_triangle(mesh_tri, cand_tri[m], cpx, cpy, cpz, tol):
-                        dup = True
+                    tm = cand_tri[m]
+                    if _point_on_triangle(mesh_tri, tm, cpx, cpy, cpz, tol):
+                        dup = True  # a shared edge or vertex of a triangle already in contact
                         break
+                    if cand_feat[m] == 0:
+                        qm = mesh_tri[tm]
+                        off = (cpx - qm[0]) * qm[9] + (cpy - qm[1]) * qm[10] + (cpz - qm[2]) * qm[11]
+                        if abs(off) < tol:
+                            dup = True  # an edge or vertex in the plane of a face in contact: same flat surface
+                            break
                 if dup:
+                    continue
+            d = math.sqrt(d2)
+            if kind == 0:
+                # faces of a tessellated smooth surface (normals within SMOOTH_FACET_COS) are one
+                # contact, the deepest: otherwise a sphere at a shallow concave kink touches both
+                # facets with nearly the same overlap and feels twice the force
+                merged = False
+                for m in range(first, nc):
+                    if cand_feat[m] == 0:
+                        qm = mesh_tri[cand_tri[m]]
+                        if qm[9] * q[9] + qm[10] * q[10] + qm[11] * q[11] > SMOOTH_FACET_COS:
+                            merged = True
+                            if d < cand_d[m]:
+                                _store_mesh_candidate(m, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux,
+                                                      uy, uz, c, s, cand_w, cand_n, cand_p, cand_d, cand_tri,
+                                                      cand_feat)
+                            break
+                if merged:
                     continue
             if nc >= MAX_WALL_CANDIDATES:
                 return nc
-            d = math.sqrt(d2)
-            # back to the world frame
-            wnx, wny, wnz = _rotate(dx / d, dy / d, dz / d, ux, uy, uz, c, s)
-            wpx, wpy, wpz = _rotate(cpx - ox, cpy - oy, cpz - oz, ux, uy, uz, c, s)
-            cand_w[nc] = w
-            cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = wnx, wny, wnz
-            cand_p[nc, 0], cand_p[nc, 1], cand_p[nc, 2] = wpx + ox, wpy + oy, wpz + oz
-            cand_d[nc] = d
-            cand_tri[nc] = t
-            cand_feat[nc] = feat
+            _store_mesh_candidate(nc, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux, uy, uz, c, s, cand_w,
+                                  cand_n, cand_p, cand_d, cand_tri, cand_feat)
             nc += 1
     return nc
+
+
+@njit(cache=True, inline="always")
+def _store_mesh_candidate(k, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux, uy, uz, c, s, cand_w, cand_n,
+                          cand_p, cand_d, cand_tri, cand_feat):
+    wnx, wny, wnz = _rotate(dx / d, dy / d, dz / d, ux, uy, uz, c, s)
+    wpx, wpy, wpz = _rotate(cpx - ox, cpy - oy, cpz - oz, ux, uy, uz, c, s)
+    cand_w[k] = w
+    cand_n[k, 0], cand_n[k, 1], cand_n[k, 2] = wnx, wny, wnz
+    cand_p[k, 0], cand_p[k, 1], cand_p[k, 2] = wpx + ox, wpy + oy, wpz + oz
+    cand_d[k] = d
+    cand_tri[k] = t
+    cand_feat[k] = feat
+    return
 
 
 # ----------------------------------------------------------------------------------------------- integration
