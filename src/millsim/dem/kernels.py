@@ -41,7 +41,7 @@ N_EV = 11
 @njit(cache=True, parallel=True)
 def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, hist, touch, y_eff_tab, g_eff_tab,
                 gamma_tab, rest_tab, mu_tab, mur_tab, kn_tab, model, dt, time, periodic_z, lz, chunk_bounds,
-                force_buf, torque_buf, ended_count):
+                force_buf, torque_buf, ended_count, ended_rows):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended."""
     n_chunks = chunk_bounds.size - 1
     for c in prange(n_chunks):
@@ -74,6 +74,9 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, his
                         contact_separate(hist, p, (vrx - vn * nx) * dt, (vry - vn * ny) * dt, (vrz - vn * nz) * dt,
                                          (wrx - wn * nx) * dt, (wry - wn * ny) * dt, (wrz - wn * nz) * dt)
                         touch[p] = TOUCH_ENDED
+                        if n_ended < ended_rows.shape[1]:
+                            ended_rows[c, n_ended, 0] = i
+                            ended_rows[c, n_ended, 1] = p
                         n_ended += 1
                     continue
                 d = math.sqrt(rsq)
@@ -193,6 +196,46 @@ def collect_events(pair_start, pair_j, hist, touch, wall_hist, wall_touch, wall_
     return k
 
 
+@njit(cache=True)
+def collect_listed_events(pair_j, hist, touch, pair_ended, pair_ended_rows, wall_hist, wall_touch, wall_slot_id,
+                          wall_ended, wall_ended_rows, particle_id, mass, time, out):
+    """Like :func:`collect_events`, but visits only the contacts the kernels listed as ended this step.
+
+    Returns the number written, or -1 when a list overflowed or ``out`` is too small (then the caller
+    falls back to the full scan, which misses nothing).
+    """
+    cap = pair_ended_rows.shape[1]
+    total = 0
+    for c in range(pair_ended.size):
+        if pair_ended[c] > cap:
+            return -1
+        total += pair_ended[c]
+    for c in range(wall_ended.size):
+        if wall_ended[c] > wall_ended_rows.shape[1]:
+            return -1
+        total += wall_ended[c]
+    if total > out.shape[0]:
+        return -1
+    k = 0
+    for c in range(pair_ended.size):
+        for e in range(pair_ended[c]):
+            i = pair_ended_rows[c, e, 0]
+            p = pair_ended_rows[c, e, 1]
+            j = pair_j[p]
+            _write_event(out, k, particle_id[i], particle_id[j], hist, p, time, mass[i] * mass[j] / (mass[i] + mass[j]))
+            touch[p] = TOUCH_NONE
+            k += 1
+    for c in range(wall_ended.size):
+        for e in range(wall_ended[c]):
+            i = wall_ended_rows[c, e, 0]
+            row = wall_ended_rows[c, e, 1]
+            _write_event(out, k, particle_id[i], -1.0 - wall_slot_id[row], wall_hist, row, time, mass[i])
+            wall_touch[row] = TOUCH_NONE
+            wall_slot_id[row] = -1
+            k += 1
+    return k
+
+
 # ----------------------------------------------------------------------------------------------- walls
 
 @njit(cache=True, inline="always")
@@ -248,6 +291,7 @@ def _rotate(x, y, z, ux, uy, uz, c, s):
 
 
 MAX_WALL_CANDIDATES = 16
+MAX_CELL_TRIANGLES = 32
 SMOOTH_FACET_COS = math.cos(math.radians(15.0))
 
 
@@ -256,11 +300,12 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_slot_id, wall_hist,
                 wall_touch, wall_normal, n_slots, y_eff_tab, g_eff_tab, gamma_tab, rest_tab, mu_tab, mur_tab, kn_tab,
                 model, dt, time, periodic_z, zlo, lz, chunk_bounds, force, torque, wall_force_buf, wall_torque_buf,
-                ended_count, overflow_count):
+                ended_count, overflow_count, ended_rows):
     """Forces of all walls on all particles (added to ``force``/``torque``), and their reaction per wall.
 
     wall_geom rows: plane (point 3, normal 3); cylinder (axis point 3, axis 3, radius); mesh (index).
-    wall_kin rows: rotation origin (3), unit axis (3), angular speed (rad/s), angle now (rad).
+    wall_kin rows: rotation origin (3), unit axis (3), angular speed (rad/s), angle now (rad), and
+    its cosine and sine.
     Contacts are matched to history slots by wall index and normal direction.
     """
     n_walls = wall_type.size
@@ -279,6 +324,10 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
         cand_tri = np.empty(MAX_WALL_CANDIDATES, np.int64)
         cand_feat = np.empty(MAX_WALL_CANDIDATES, np.int64)
         slot_used = np.empty(n_slots, np.bool_)
+        near_t = np.empty(MAX_CELL_TRIANGLES, np.int64)
+        near_feat = np.empty(MAX_CELL_TRIANGLES, np.int64)
+        near_p = np.empty((MAX_CELL_TRIANGLES, 3))
+        near_d2 = np.empty(MAX_CELL_TRIANGLES)
         for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
             ri = radius[i]
             px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
@@ -316,7 +365,7 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 else:
                     nc = _mesh_candidates(px, py, pz, ri, w, int(g[0]), wall_kin[w], mesh_tri, mesh_tri_start,
                                           mesh_grid_meta, mesh_grid_start, mesh_grid_tris, cand_w, cand_n, cand_p,
-                                          cand_d, cand_tri, cand_feat, nc)
+                                          cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2)
             # --- match candidates to history slots
             for s in range(n_slots):
                 slot_used[s] = False
@@ -408,6 +457,9 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                                          (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
                                          (wrz - wn * nz) * dt)
                         wall_touch[row] = TOUCH_ENDED
+                        if n_ended < ended_rows.shape[1]:
+                            ended_rows[c, n_ended, 0] = i
+                            ended_rows[c, n_ended, 1] = row
                         n_ended += 1
                     elif wall_touch[row] == TOUCH_NONE:
                         wall_slot_id[row] = -1
@@ -423,9 +475,9 @@ def _point_on_triangle(mesh_tri, t, px, py, pz, tol):
     return dx * dx + dy * dy + dz * dz < tol * tol
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, meta, grid_start, grid_tris, cand_w,
-                     cand_n, cand_p, cand_d, cand_tri, cand_feat, nc):
+                     cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
     """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.
 
     The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis).
@@ -436,9 +488,8 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
     """
     ox, oy, oz = kin[0], kin[1], kin[2]
     ux, uy, uz = kin[3], kin[4], kin[5]
-    ang = kin[7]
-    c = math.cos(ang)
-    s = math.sin(ang)
+    c = kin[8]  # cos and sin of the current angle, set once per step
+    s = kin[9]
     bx, by, bz = _rotate(px - ox, py - oy, pz - oz, ux, uy, uz, c, -s)
     bx += ox
     by += oy
@@ -454,24 +505,43 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
     base = int(meta[mesh, 7])
     a = grid_start[base + cell]
     b = grid_start[base + cell + 1]
+    if a == b:
+        return nc
+    # closest points of all triangles of the cell, once
+    n_near = 0
+    r2 = ri * ri
+    for k in range(a, b):
+        t = grid_tris[k]
+        q = mesh_tri[t]
+        cpx, cpy, cpz, feat = _closest_point_triangle(bx, by, bz, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
+                                                      q[8])
+        dx, dy, dz = bx - cpx, by - cpy, bz - cpz
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 >= r2 or d2 == 0.0:
+            continue
+        # a sphere behind a face (centre on the back side) is not in contact with it
+        if feat == 0 and dx * q[9] + dy * q[10] + dz * q[11] <= 0.0:
+            continue
+        if n_near < MAX_CELL_TRIANGLES:
+            near_t[n_near] = t
+            near_feat[n_near] = feat
+            near_p[n_near, 0], near_p[n_near, 1], near_p[n_near, 2] = cpx, cpy, cpz
+            near_d2[n_near] = d2
+            n_near += 1
+    if n_near == 0:
+        return nc
     first = nc
     tol = 1e-9 * ri
     for feature_pass in range(3):  # faces, then edges, then vertices
-        for k in range(a, b):
-            t = grid_tris[k]
-            q = mesh_tri[t]
-            cpx, cpy, cpz, feat = _closest_point_triangle(bx, by, bz, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
-                                                          q[8])
+        for k in range(n_near):
+            feat = near_feat[k]
             kind = 0 if feat == 0 else (1 if feat <= 3 else 2)
             if kind != feature_pass:
                 continue
+            t = near_t[k]
+            q = mesh_tri[t]
+            cpx, cpy, cpz = near_p[k, 0], near_p[k, 1], near_p[k, 2]
             dx, dy, dz = bx - cpx, by - cpy, bz - cpz
-            d2 = dx * dx + dy * dy + dz * dz
-            if d2 >= ri * ri or d2 == 0.0:
-                continue
-            # a sphere behind a face (centre on the back side) is not in contact with it
-            if kind == 0 and dx * q[9] + dy * q[10] + dz * q[11] <= 0.0:
-                continue
             if kind > 0:
                 dup = False
                 for m in range(first, nc):
@@ -487,7 +557,7 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
                             break
                 if dup:
                     continue
-            d = math.sqrt(d2)
+            d = math.sqrt(near_d2[k])
             if kind == 0:
                 # faces of a tessellated smooth surface (normals within SMOOTH_FACET_COS) are one
                 # contact, the deepest: otherwise a sphere at a shallow concave kink touches both

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 LEVEL_RATIO = 2.0
+_last_capacity = 32  # width of the search scratch rows, adapted to the last build
 
 
 def particle_levels(radius):
@@ -77,7 +78,9 @@ def _bin_level(pos, members, lo, h, dims, periodic_z, zlo):
 
 @njit(cache=True, parallel=True)
 def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-            cell_particles_all, periodic_z, zlo, lz, count_only, pair_start, pair_j):
+            cell_particles_all, periodic_z, zlo, lz, cap, scratch):
+    """Pairs of each particle i into row i of ``scratch`` (width ``cap``); returns the counts (which
+    may exceed ``cap``: the caller then searches again with a wider scratch)."""
     n = pos.shape[0]
     counts = np.zeros(n, np.int64)
     for i in prange(n):
@@ -85,8 +88,6 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         ri = radius[i]
         out = 0
-        if not count_only:
-            out = pair_start[i]
         for lj in range(li, n_levels):
             nx, ny, nz = dims[lj, 0], dims[lj, 1], dims[lj, 2]
             hx, hy, hz = hs[lj, 0], hs[lj, 1], hs[lj, 2]
@@ -130,12 +131,19 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
                                 dz -= lz * math.floor(dz / lz + 0.5)
                             cut = ri + radius[j] + skin
                             if dx * dx + dy * dy + dz * dz < cut * cut:
-                                if not count_only:
-                                    pair_j[out] = j
+                                if out < cap:
+                                    scratch[i, out] = j
                                 out += 1
-        if count_only:
-            counts[i] = out
+        counts[i] = out
     return counts
+
+
+@njit(cache=True, parallel=True)
+def _compact(scratch, counts, pair_start, pair_j):
+    for i in prange(counts.size):
+        a = pair_start[i]
+        for k in range(counts[i]):
+            pair_j[a + k] = scratch[i, k]
 
 
 def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0):
@@ -174,25 +182,37 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0):
         cells_off[lv + 1] = cells_off[lv] + cp.size
     cell_start_all = np.concatenate(starts)
     cell_particles_all = np.concatenate(cells) if cells else np.zeros(0, np.int64)
-    dummy_start = np.zeros(1, np.int64)
-    dummy_j = np.zeros(1, np.int64)
-    counts = _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-                     cell_particles_all, periodic_z, zlo, lz, True, dummy_start, dummy_j)
+    global _last_capacity
+    cap = _last_capacity
+    while True:
+        scratch = np.empty((n, cap), np.int64)
+        counts = _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
+                         cell_particles_all, periodic_z, zlo, lz, cap, scratch)
+        needed = int(counts.max())
+        if needed <= cap:
+            break
+        cap = needed + 8
+    _last_capacity = max(16, needed + 8)
     pair_start = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=pair_start[1:])
     pair_j = np.empty(pair_start[-1], np.int64)
-    _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-            cell_particles_all, periodic_z, zlo, lz, False, pair_start, pair_j)
+    _compact(scratch, counts, pair_start, pair_j)
     _sort_rows(pair_start, pair_j)
     return pair_start, pair_j
 
 
 @njit(cache=True, parallel=True)
 def _sort_rows(pair_start, pair_j):
+    # rows are short (a few to a few tens of entries): insertion sort in place, no allocation
     for i in prange(pair_start.size - 1):
         a, b = pair_start[i], pair_start[i + 1]
-        if b - a > 1:
-            pair_j[a:b] = np.sort(pair_j[a:b])
+        for k in range(a + 1, b):
+            v = pair_j[k]
+            m = k - 1
+            while m >= a and pair_j[m] > v:
+                pair_j[m + 1] = pair_j[m]
+                m -= 1
+            pair_j[m + 1] = v
 
 
 @njit(cache=True, parallel=True)

@@ -53,11 +53,12 @@ class Simulation:
     time_step: s; None chooses ``time_step_fraction`` of the Rayleigh time of the smallest particle
         (Hertz) or 1/20 of the shortest linear contact duration (linear, hysteretic laws).
     skin: neighbour-list skin (m); None takes 0.25 of the smallest particle diameter (as LIGGGHTS).
-    max_overlap_fraction: a pair overlap beyond this fraction of the smaller radius stops the run.
+    max_overlap_fraction: a pair overlap beyond this fraction of the smaller radius stops the run
+        (default 0.4: soft mill contacts at E = 1e8 Pa reach 15-20 % in impacts at 5 m/s by design).
     """
 
     def __init__(self, materials: Materials, contact: ContactModel | None = None, gravity=(0.0, 0.0, -9.81),
-                 periodic_z=None, time_step=None, time_step_fraction=0.2, skin=None, max_overlap_fraction=0.1,
+                 periodic_z=None, time_step=None, time_step_fraction=0.2, skin=None, max_overlap_fraction=0.4,
                  wall_slots=3, event_buffer_size=100_000, placement_tolerance=0.01, check_every=200):
         self.materials = materials
         self.contact = contact or ContactModel()
@@ -81,6 +82,7 @@ class Simulation:
         self.wall_slots = int(wall_slots)
         self.placement_tolerance = float(placement_tolerance)
         self.check_every = int(check_every)
+        self.sort_every = 25  # neighbour rebuilds between two locality sorts (particles drift slowly)
         self.state = ParticleState.empty()
         self.walls = []
         self.loggers = []
@@ -151,6 +153,18 @@ class Simulation:
         self.walls.append(wall)
         self._ready = False
         return len(self.walls) - 1
+
+    def set_wall_angular_speed(self, wall_index, angular_speed):
+        """Change a wall's angular speed (rad/s) about its axis, e.g. to spin a drum up after settling."""
+        if not math.isfinite(angular_speed):
+            raise InputError(f"angular_speed = {angular_speed!r} is invalid: it must be finite (rad/s)")
+        wall = self.walls[wall_index]
+        if isinstance(wall, Cylinder):
+            wall.angular_speed = float(angular_speed)
+        else:
+            wall.rotation.angular_speed = float(angular_speed)
+        if self._ready:
+            self._wall_kin[wall_index, 6] = float(angular_speed)
 
     def attach(self, logger, every):
         """Call ``logger(sim)`` every ``every`` seconds of simulated time (at the end of that step)."""
@@ -282,7 +296,7 @@ class Simulation:
             mats.append(self.materials.index(w.material))
         self._wall_type = np.array(rows_t, np.int64)
         self._wall_geom = np.array(geom).reshape(-1, 7)
-        self._wall_kin = np.array(kin).reshape(-1, 8)
+        self._wall_kin = np.array(kin).reshape(-1, 10)
         self._wall_material = np.array(mats, np.int64)
         self._mesh_tri = np.vstack(mesh_tris) if mesh_tris else np.zeros((1, 12))
         self._mesh_tri_start = np.zeros(1, np.int64)
@@ -302,7 +316,8 @@ class Simulation:
         zlo, zhi = self.periodic_z or (0.0, 0.0)
         if self.periodic_z is not None:
             st.position[:, 2] = zlo + np.mod(st.position[:, 2] - zlo, zhi - zlo)
-        self._sort_for_locality()
+        if first or self.n_rebuilds % self.sort_every == 0:
+            self._sort_for_locality()
         start, pj = build_pairs(st.position, st.radius, self.skin, self.periodic_z is not None, zlo, zhi)
         hist = np.zeros((pj.size, N_HIST))
         touch = np.zeros(pj.size, np.int8)

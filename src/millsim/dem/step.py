@@ -10,7 +10,17 @@ import math
 import numpy as np
 from numba import njit
 
-from millsim.dem.kernels import collect_events, first_half, pair_forces, reduce_buffers, second_half, wall_forces
+from millsim.dem.kernels import (
+    collect_events,
+    collect_listed_events,
+    first_half,
+    pair_forces,
+    reduce_buffers,
+    second_half,
+    wall_forces,
+)
+
+ENDED_LIST_CAPACITY = 256  # ended contacts listed per chunk and step before the full scan takes over
 
 STOP_DONE = 0
 STOP_REBUILD = 1
@@ -34,6 +44,8 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
     n_walls = wall_type.size
     pair_ended = np.zeros(pair_chunks.size - 1, np.int64)
     wall_ended = np.zeros(wall_chunks.size - 1, np.int64)
+    pair_ended_rows = np.zeros((pair_chunks.size - 1, ENDED_LIST_CAPACITY, 2), np.int64)
+    wall_ended_rows = np.zeros((wall_chunks.size - 1, ENDED_LIST_CAPACITY, 2), np.int64)
     wall_over = np.zeros(wall_chunks.size - 1, np.int64)
     for s in range(n_steps):
         time = time0 + (s + 1) * dt
@@ -41,15 +53,18 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
         # advance wall angles to the new time
         for w in range(n_walls):
             wall_kin[w, 7] += wall_kin[w, 6] * dt
+            wall_kin[w, 8] = math.cos(wall_kin[w, 7])
+            wall_kin[w, 9] = math.sin(wall_kin[w, 7])
         pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, hist, touch, y_eff, g_eff, gamma,
-                    rest, mu, mur, kn, model, dt, time, periodic_z, lz, pair_chunks, force_buf, torque_buf, pair_ended)
+                    rest, mu, mur, kn, model, dt, time, periodic_z, lz, pair_chunks, force_buf, torque_buf, pair_ended,
+                    pair_ended_rows)
         reduce_buffers(force_buf, torque_buf, force, torque)
         if n_walls > 0:
             wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, wall_kin, wall_material,
                         mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_slot_id,
                         wall_hist, wall_touch, wall_normal, n_slots, y_eff, g_eff, gamma, rest, mu, mur, kn, model,
                         dt, time, periodic_z, zlo, lz, wall_chunks, force, torque, wall_force_buf, wall_torque_buf,
-                        wall_ended, wall_over)
+                        wall_ended, wall_over, wall_ended_rows)
             for w in range(n_walls):
                 for a in range(3):
                     f = 0.0
@@ -67,8 +82,12 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
             overflow[0] += wall_over.sum()
         second_half(vel, omega, force, torque, mass, inertia, gravity, dt, fixed)
         if pair_ended.sum() + wall_ended.sum() > 0:
-            k = collect_events(pair_start, pair_j, hist, touch, wall_hist, wall_touch, wall_slot_id, n_slots,
-                               particle_id, mass, radius, time, events[n_events:])
+            k = collect_listed_events(pair_j, hist, touch, pair_ended, pair_ended_rows, wall_hist, wall_touch,
+                                      wall_slot_id, wall_ended, wall_ended_rows, particle_id, mass, time,
+                                      events[n_events:])
+            if k < 0:
+                k = collect_events(pair_start, pair_j, hist, touch, wall_hist, wall_touch, wall_slot_id, n_slots,
+                                   particle_id, mass, radius, time, events[n_events:])
             n_events += min(k, events.shape[0] - n_events)
             if n_events >= events.shape[0]:
                 return s + 1, STOP_EVENTS_FULL, n_events

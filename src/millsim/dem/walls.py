@@ -43,7 +43,8 @@ class Rotation:
             raise InputError(f"angular_speed = {self.angular_speed!r} is invalid: it must be finite (rad/s)")
 
     def as_row(self):
-        return np.array([*self.origin, *self.axis, self.angular_speed, self.angle])
+        return np.array([*self.origin, *self.axis, self.angular_speed, self.angle, math.cos(self.angle),
+                         math.sin(self.angle)])
 
 
 @dataclass

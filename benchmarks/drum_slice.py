@@ -1,0 +1,219 @@
+"""Drum-slice benchmark (../shared/bench/README.md): cases S, M and SAG, optionally beside LIGGGHTS.
+
+    python benchmarks/drum_slice.py --case S                 # millsim only
+    python benchmarks/drum_slice.py --case S --liggghts      # and LIGGGHTS 3.8 on the same case, same run
+    python benchmarks/drum_slice.py --case S --scale 4       # 4x the slice length (4x the particles)
+
+Schedule: settle 0.3 s at rest, spin up 2.0 s, then a timed window of 1.0 s in which the power is
+measured (-T_z omega / L, W per metre of slice). The last line printed is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from millsim.dem import ContactModel, Materials, Simulation
+from millsim.geometry import lifter_liner_mesh
+
+G = 9.81
+CASES = {
+    "S": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.015),
+    "M": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.010),
+    "SAG": dict(diameter=1.80, length=0.30, n_lifters=16, lifter=0.060, d=None),
+}
+RHO_STEEL, RHO_ROCK, YOUNGS, NU = 7800.0, 2700.0, 1.0e8, 0.3
+
+
+def lattice_charge(case, d, length, seed=12345):
+    """The LIGGGHTS deck's start (gen.py): a jittered square lattice filling from the bottom."""
+    spec = CASES[case]
+    radius = spec["diameter"] / 2
+    n = int(round(0.30 * 0.60 * math.pi * radius**2 * length / (math.pi * d**3 / 6)))
+    rng = np.random.default_rng(seed)
+    a = 1.10 * d
+    nz = int(length // (1.10 * d))
+    az = length / nz
+    rmax = radius - spec["lifter"] - 0.6 * d
+    g = np.arange(-rmax, rmax + a, a)
+    xx, yy = np.meshgrid(g, g, indexing="ij")
+    inside = xx**2 + yy**2 < rmax**2
+    xy = np.stack([xx[inside], yy[inside]], 1)
+    xy = xy[np.lexsort((xy[:, 0], xy[:, 1]))]
+    rows = int(math.ceil(n / nz))
+    pts = np.repeat(xy[:rows], nz, axis=0)
+    z = np.tile((np.arange(nz) + 0.5) * az, rows)
+    pts = np.c_[pts, z][:n]
+    pts[:, :2] += rng.uniform(-0.03 * d, 0.03 * d, size=(n, 2))
+    return pts
+
+
+def sag_charge(length, seed=12345):
+    """Balls of 100 mm (10 % bed filling) and rocks of 8-100 mm (15 %), equal mass per log size."""
+    spec = CASES["SAG"]
+    radius = spec["diameter"] / 2
+    v_drum = math.pi * radius**2 * length
+    rng = np.random.default_rng(seed)
+    n_balls = int(round(0.10 * 0.6 * v_drum / (math.pi * 0.1**3 / 6)))
+    rock_volume = 0.15 * 0.6 * v_drum
+    # dN/dd ~ d^-4 between 8 and 100 mm: inverse-transform sampling
+    lo, hi = 0.008, 0.100
+    sizes = []
+    vol = 0.0
+    while vol < rock_volume:
+        u = rng.random(4096)
+        dd = (lo**-3 - u * (lo**-3 - hi**-3)) ** (-1 / 3)
+        sizes.append(dd)
+        vol += np.sum(math.pi * dd**3 / 6)
+    sizes = np.concatenate(sizes)
+    cum = np.cumsum(math.pi * sizes**3 / 6)
+    sizes = sizes[: np.searchsorted(cum, rock_volume) + 1]
+    diam = np.concatenate([np.full(n_balls, 0.1), sizes])
+    pos = random_sequential_placement(diam, radius - spec["lifter"], length, rng)
+    return pos, diam, n_balls
+
+
+def random_sequential_placement(diam, r_inner, length, rng):
+    """Non-overlapping random placement, largest first, inside the lifter tips (periodic z)."""
+    from millsim.dem.neighbor import build_pairs, max_overlap_ratio  # noqa: F401
+
+    order = np.argsort(-diam)
+    placed = np.zeros((diam.size, 3))
+    cell = float(diam.max())
+    grid = {}
+    for k, idx in enumerate(order):
+        r = diam[idx] / 2
+        for _ in range(20000):
+            rho = (r_inner - r) * math.sqrt(rng.random())
+            phi = 2 * math.pi * rng.random()
+            p = np.array([rho * math.cos(phi), rho * math.sin(phi), length * rng.random()])
+            key = tuple((p // cell).astype(int))
+            ok = True
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    for dz in (-1, 0, 1):
+                        kk = (key[0] + dx, key[1] + dy, (key[2] + dz) % max(1, int(length // cell)))
+                        for j in grid.get(kk, ()):
+                            q = placed[j]
+                            dzp = p[2] - q[2]
+                            dzp -= length * round(dzp / length)
+                            if (p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + dzp**2 < (r + diam[j] / 2) ** 2:
+                                ok = False
+                                break
+                        if not ok:
+                            break
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if ok:
+                placed[idx] = p
+                key = (key[0], key[1], key[2] % max(1, int(length // cell)))
+                grid.setdefault(key, []).append(idx)
+                break
+        else:
+            raise RuntimeError("could not place the SAG charge")
+    return placed
+
+
+def build(case, scale=1):
+    spec = CASES[case]
+    length = spec["length"] * scale
+    mats = Materials().add("steel", RHO_STEEL, YOUNGS, NU).add("rock", RHO_ROCK, YOUNGS, NU)
+    mats.add("liner", RHO_STEEL, YOUNGS, NU)
+    mats.set_pair("steel", "steel", 0.6, 0.35, 0.05).set_pair("steel", "liner", 0.6, 0.5, 0.05)
+    mats.set_pair("rock", "rock", 0.6, 0.5, 0.05).set_pair("rock", "steel", 0.6, 0.5, 0.05)
+    mats.set_pair("rock", "liner", 0.6, 0.5, 0.05)
+    if case == "SAG":
+        omega = 0.75 * math.sqrt(2 * G / spec["diameter"])
+    else:
+        omega = 0.75 * math.sqrt(2 * G / (spec["diameter"] - spec["d"]))
+    # like-with-like: LIGGGHTS' closed-form Hertz damping and its EPSD2 rolling model
+    sim = Simulation(mats, ContactModel("hertz", rolling="epsd2", damping="liggghts"), gravity=(0, -G, 0),
+                     periodic_z=(0.0, length), time_step_fraction=0.2)
+    liner = lifter_liner_mesh(spec["diameter"], length, spec["n_lifters"], spec["lifter"], spec["lifter"], "liner",
+                              angular_speed=0.0, n_z=4 * scale)
+    sim.add_wall(liner)
+    if case == "SAG":
+        pos, diam, n_balls = sag_charge(length)
+        sim.add_particles(pos[:n_balls], diam[:n_balls] / 2, "steel", kind="ball")
+        sim.add_particles(pos[n_balls:], diam[n_balls:] / 2, "rock", kind="rock")
+    else:
+        sim.add_particles(lattice_charge(case, spec["d"], length), spec["d"] / 2, "steel")
+    return sim, omega, length
+
+
+def peak_rss_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
+    t_build = time.perf_counter()
+    sim, omega, length = build(case, scale)
+    sim.run(steps=1)  # compile (cached after the first run) and set up
+    build_s = time.perf_counter() - t_build
+    sim.run(settle)
+    sim.set_wall_angular_speed(0, omega)  # spin up the liner
+    sim.run(spin)
+    n0, imp0, steps0 = len(sim.events), sim.wall_angular_impulse[0, 2], sim.step
+    t0 = time.perf_counter()
+    sim.run(measure)
+    wall = time.perf_counter() - t0
+    steps = sim.step - steps0
+    torque = (sim.wall_angular_impulse[0, 2] - imp0) / (steps * sim.time_step)
+    n = len(sim.state)
+    return dict(code="millsim", case=case, n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
+                particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
+                bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
+                threads=sim._n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
+                setup_s=build_s)
+
+
+def run_liggghts(case):
+    """Run ../shared/bench/liggghts/run.sh CASE and read its timings and power (analyze.py)."""
+    bench = Path(__file__).resolve().parents[1].parent / "shared" / "bench" / "liggghts"
+    runs = Path(os.environ.get("LIGGGHTS_RUNS", "/tmp/liggghts-drum-slice"))
+    subprocess.run(["bash", str(bench / "run.sh"), case], check=True, stdout=subprocess.DEVNULL,
+                   env={**os.environ, "LIGGGHTS_RUNS": str(runs)})
+    out = {}
+    rows = [line.split("\t") for line in (runs / "timings.tsv").read_text().splitlines()[1:]]
+    n = {"S": 10240, "M": 34560}[case]
+    for row in rows:
+        tag, c, model, stage, npr, grid, rf, steps, wall = row[:9]
+        if c == case and model == "hertz" and stage == "meas":
+            key = f"liggghts_{npr}rank_{grid}"
+            out[key] = dict(steps=int(steps), wall_s=float(wall), particle_steps_per_s=n * int(steps) / float(wall))
+    res = runs / "results.md"
+    if res.exists():
+        out["analysis"] = res.read_text()[-3000:]
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", choices=sorted(CASES), default="S")
+    ap.add_argument("--scale", type=int, default=1, help="multiply the slice length (and particle count)")
+    ap.add_argument("--measure", type=float, default=1.0, help="timed window (s of simulated time)")
+    ap.add_argument("--spin", type=float, default=2.0)
+    ap.add_argument("--liggghts", action="store_true", help="also run LIGGGHTS 3.8 on the same case")
+    args = ap.parse_args(argv)
+    result = run_millsim(args.case, args.scale, spin=args.spin, measure=args.measure)
+    if args.liggghts:
+        if args.case == "SAG" or args.scale != 1:
+            print("LIGGGHTS decks exist for cases S and M at scale 1 only", file=sys.stderr)
+        else:
+            result["peer"] = run_liggghts(args.case)
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
