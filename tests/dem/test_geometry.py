@@ -176,3 +176,16 @@ def test_rotating_mesh_drum_matches_rotating_cylinder_and_the_gravity_torque():
         assert torques[name] == pytest.approx(gravity_torque, rel=0.02), name
     assert torques["cylinder"] > 0.1
     assert torques["mesh"] == pytest.approx(torques["cylinder"], rel=0.04)
+
+
+def test_liner_mesh_from_stl_in_mm(tmp_path):
+    import trimesh
+
+    from millsim.geometry import lifter_liner_mesh
+
+    liner = lifter_liner_mesh(0.8, 0.2, 12, 0.04, 0.04, "wall")
+    path = tmp_path / "liner.stl"
+    trimesh.Trimesh(liner.vertices * 1000.0, liner.faces, process=False).export(path)
+    back = TriangleMesh.from_stl(path, "wall", scale=0.001)
+    assert len(back.faces) == len(liner.faces) == 1056
+    np.testing.assert_allclose(np.sort(back.vertices, axis=0), np.sort(liner.vertices, axis=0), atol=1e-6)

@@ -166,6 +166,12 @@ class Simulation:
         if self._ready:
             self._wall_kin[wall_index, 6] = float(angular_speed)
 
+    def wall_rotation(self, wall_index):
+        """(unit axis, angular speed in rad/s) of a wall's rotation."""
+        wall = self.walls[wall_index]
+        rot = wall.rotation
+        return np.asarray(rot.axis, float), float(rot.angular_speed)
+
     def attach(self, logger, every):
         """Call ``logger(sim)`` every ``every`` seconds of simulated time (at the end of that step)."""
         if not every > 0:

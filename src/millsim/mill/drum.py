@@ -1,0 +1,143 @@
+"""A periodic slice of a lifted drum with a ball charge, and the net power from the liner torque."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from millsim._validation import InputError, require_positive, require_range
+from millsim.dem import ContactModel, Materials, Simulation
+from millsim.geometry import lifter_liner_mesh
+
+G = 9.81
+
+
+def critical_speed(diameter, ball_diameter=0.0):
+    """Critical angular speed omega_c = sqrt(2 g / (D - d)), rad/s (d = 0: the inside-liner standard)."""
+    require_positive("diameter", diameter)
+    if not 0 <= ball_diameter < diameter:
+        raise InputError(f"ball_diameter = {ball_diameter!r} is invalid: it must lie in [0, D)")
+    return math.sqrt(2.0 * G / (diameter - ball_diameter))
+
+
+@dataclass
+class DrumSlice:
+    """A drum slice of inside diameter D and length L (periodic along its axis z), with rectangular lifters.
+
+    Balls of one size fill ``filling`` of the drum volume as a bed of porosity ``porosity``.
+    ``speed_fraction_critical`` uses omega_c = sqrt(2 g / (D - d_ball)) (``critical_uses_ball``) or
+    sqrt(2 g / D). Units SI.
+    """
+
+    diameter: float = 0.30
+    length: float = 0.05
+    n_lifters: int = 8
+    lifter_height: float = 0.010
+    lifter_width: float = 0.010
+    ball_diameter: float = 0.010
+    filling: float = 0.30
+    porosity: float = 0.40
+    speed_fraction_critical: float = 0.75
+    critical_uses_ball: bool = True
+    ball_density: float = 7800.0
+    youngs_modulus: float = 1.0e8
+    poisson_ratio: float = 0.3
+    restitution: float = 0.6
+    friction_ball: float = 0.35
+    friction_liner: float = 0.5
+    rolling_friction: float = 0.05
+    seed: int = 12345
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        require_positive("diameter", self.diameter)
+        require_positive("length", self.length)
+        require_range("filling", self.filling, 0.0, 0.5, low_open=True)
+        require_range("speed_fraction_critical", self.speed_fraction_critical, 0.0, 1.5, low_open=True)
+        require_range("porosity", self.porosity, 0.0, 1.0, low_open=True, high_open=True)
+        if not 0 <= self.lifter_height < 0.25 * self.diameter:
+            raise InputError(f"lifter_height = {self.lifter_height!r} m is invalid: it must lie in [0, D/4)")
+        if self.length < 3 * self.ball_diameter:
+            raise InputError(f"length = {self.length!r} m is invalid: a periodic slice must be at least three ball "
+                             f"diameters long ({3 * self.ball_diameter:g} m; seed 003)")
+
+    @property
+    def angular_speed(self):
+        d = self.ball_diameter if self.critical_uses_ball else 0.0
+        return self.speed_fraction_critical * critical_speed(self.diameter, d)
+
+    def n_balls(self):
+        return int(round(self.filling * (1 - self.porosity) * math.pi * self.diameter**2 / 4 * self.length
+                         / (math.pi * self.ball_diameter**3 / 6)))
+
+    def initial_positions(self):
+        """A jittered square lattice filling the drum from the bottom (axis z, gravity -y)."""
+        d = self.ball_diameter
+        n = self.n_balls()
+        rng = np.random.default_rng(self.seed)
+        a = 1.10 * d
+        nz = max(1, int(self.length // a))
+        rmax = self.diameter / 2 - self.lifter_height - 0.6 * d
+        g = np.arange(-rmax, rmax + a, a)
+        xx, yy = np.meshgrid(g, g, indexing="ij")
+        inside = xx**2 + yy**2 < rmax**2
+        xy = np.stack([xx[inside], yy[inside]], 1)
+        xy = xy[np.lexsort((xy[:, 0], xy[:, 1]))]
+        rows = int(math.ceil(n / nz))
+        if rows > len(xy):
+            raise InputError(f"filling = {self.filling!r}: {n} balls do not fit the starting lattice; lower the filling")
+        pts = np.c_[np.repeat(xy[:rows], nz, axis=0), np.tile((np.arange(nz) + 0.5) * self.length / nz, rows)][:n]
+        pts[:, :2] += rng.uniform(-0.03 * d, 0.03 * d, size=(n, 2))
+        return pts
+
+    def build(self, time_step=None):
+        """The DEM simulation of this slice, at rest (spin it with :meth:`start_rotation`)."""
+        mats = Materials().add("steel", self.ball_density, self.youngs_modulus, self.poisson_ratio)
+        mats.add("liner", 7800.0, self.youngs_modulus, self.poisson_ratio)
+        mats.set_pair("steel", "steel", self.restitution, self.friction_ball, self.rolling_friction)
+        mats.set_pair("steel", "liner", self.restitution, self.friction_liner, self.rolling_friction)
+        sim = Simulation(mats, ContactModel("hertz", rolling="epsd2"), gravity=(0.0, -G, 0.0),
+                         periodic_z=(0.0, self.length), time_step=time_step, time_step_fraction=0.2)
+        sim.add_wall(lifter_liner_mesh(self.diameter, self.length, self.n_lifters, self.lifter_height,
+                                       self.lifter_width, "liner", n_z=max(1, int(self.length / 0.05))))
+        sim.add_particles(self.initial_positions(), self.ball_diameter / 2, "steel")
+        return sim
+
+    def start_rotation(self, sim):
+        sim.set_wall_angular_speed(0, self.angular_speed)
+
+
+class PowerLogger:
+    """Net power drawn by the liner, P = -T_z omega (W), sampled as the mean over each logging interval.
+
+    The torque is integrated every step (the wall's angular impulse), so the interval means are exact
+    averages, not samples. Also records the charge's centre of mass.
+    """
+
+    def __init__(self, wall_index=0):
+        self.wall_index = wall_index
+        self.time, self.power_w, self.com = [], [], []
+        self._last = None
+
+    def __call__(self, sim):
+        imp = sim.wall_angular_impulse[self.wall_index].copy()
+        axis, omega = sim.wall_rotation(self.wall_index)
+        if self._last is not None:
+            t0, imp0 = self._last
+            torque = (imp - imp0) @ axis / (sim.time - t0)
+            self.time.append(sim.time)
+            self.power_w.append(-torque * omega)
+            self.com.append(np.average(sim.state.position, axis=0, weights=sim.state.mass))
+        self._last = (sim.time, imp)
+
+    def mean_and_stderr(self, since, n_batches=5):
+        """Mean power after ``since`` (s) and its standard error from batch means (W)."""
+        t = np.asarray(self.time)
+        p = np.asarray(self.power_w)[t > since]
+        if p.size < n_batches:
+            raise ValueError("too few power samples after the warm-up to estimate the mean")
+        batches = np.array_split(p, n_batches)
+        means = np.array([b.mean() for b in batches])
+        return float(p.mean()), float(means.std(ddof=1) / math.sqrt(n_batches))
