@@ -3,6 +3,8 @@
     python benchmarks/drum_slice.py --case S                 # millsim only
     python benchmarks/drum_slice.py --case S --liggghts      # and LIGGGHTS 3.8 on the same case, same run
     python benchmarks/drum_slice.py --case S --scale 4       # 4x the slice length (4x the particles)
+    python benchmarks/drum_slice.py --case S --scale 100 --settle 0.05 --spin 0.05 --measure 0.02
+                                                             # scaling to 1M particles, short schedule
 
 Schedule: settle 0.3 s at rest, spin up 2.0 s, then a timed window of 1.0 s in which the power is
 measured (-T_z omega / L, W per metre of slice). The last line printed is one JSON object.
@@ -26,6 +28,7 @@ from millsim.dem import ContactModel, Materials, Simulation
 from millsim.geometry import lifter_liner_mesh
 
 G = 9.81
+args_wall_rolling = ["absolute"]
 CASES = {
     "S": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.015),
     "M": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.010),
@@ -82,47 +85,58 @@ def sag_charge(length, seed=12345):
     return pos, diam, n_balls
 
 
-def random_sequential_placement(diam, r_inner, length, rng):
-    """Non-overlapping random placement, largest first, inside the lifter tips (periodic z)."""
-    from millsim.dem.neighbor import build_pairs, max_overlap_ratio  # noqa: F401
+def random_sequential_placement(diam, r_inner, length, rng, batch=2000):
+    """Non-overlapping random placement inside the lifter tips (periodic z), largest first.
+
+    Candidates are drawn in batches and checked against everything placed so far with a k-d tree
+    (scipy), then greedily among themselves; rejected particles are redrawn.
+    """
+    from scipy.spatial import cKDTree
 
     order = np.argsort(-diam)
-    placed = np.zeros((diam.size, 3))
-    cell = float(diam.max())
-    grid = {}
-    for k, idx in enumerate(order):
+    placed_pos = np.zeros((0, 3))
+    placed_r = np.zeros(0)
+    out = np.zeros((diam.size, 3))
+    todo = list(order)
+    for _ in range(2000):
+        if not todo:
+            return out
+        idx = np.array(todo[:batch])
         r = diam[idx] / 2
-        for _ in range(20000):
-            rho = (r_inner - r) * math.sqrt(rng.random())
-            phi = 2 * math.pi * rng.random()
-            p = np.array([rho * math.cos(phi), rho * math.sin(phi), length * rng.random()])
-            key = tuple((p // cell).astype(int))
-            ok = True
-            for dx in (-1, 0, 1):
-                for dy in (-1, 0, 1):
-                    for dz in (-1, 0, 1):
-                        kk = (key[0] + dx, key[1] + dy, (key[2] + dz) % max(1, int(length // cell)))
-                        for j in grid.get(kk, ()):
-                            q = placed[j]
-                            dzp = p[2] - q[2]
-                            dzp -= length * round(dzp / length)
-                            if (p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + dzp**2 < (r + diam[j] / 2) ** 2:
-                                ok = False
-                                break
-                        if not ok:
-                            break
-                    if not ok:
-                        break
-                if not ok:
-                    break
-            if ok:
-                placed[idx] = p
-                key = (key[0], key[1], key[2] % max(1, int(length // cell)))
-                grid.setdefault(key, []).append(idx)
-                break
-        else:
-            raise RuntimeError("could not place the SAG charge")
-    return placed
+        rho = (r_inner - r) * np.sqrt(rng.random(idx.size))
+        phi = 2 * np.pi * rng.random(idx.size)
+        cand = np.c_[rho * np.cos(phi), rho * np.sin(phi), length * rng.random(idx.size)]
+        ok = np.ones(idx.size, bool)
+        if placed_r.size:
+            # periodic z: search the placed set and its images shifted by +-length
+            images = np.vstack([placed_pos, placed_pos + [0, 0, length], placed_pos - [0, 0, length]])
+            image_r = np.tile(placed_r, 3)
+            tree = cKDTree(images)
+            for k, near in enumerate(tree.query_ball_point(cand, r + placed_r.max())):
+                if near:
+                    d = np.linalg.norm(images[near] - cand[k], axis=1)
+                    if np.any(d < r[k] + image_r[near]):
+                        ok[k] = False
+        # greedy within the batch: of two overlapping candidates the later one goes
+        alive = np.flatnonzero(ok)
+        sub = cand[alive]
+        sub_img = np.vstack([sub, sub + [0, 0, length], sub - [0, 0, length]])
+        tree_b = cKDTree(sub_img)
+        dropped = np.zeros(alive.size, bool)
+        for a_, b_ in sorted(tree_b.query_pairs(2 * r[alive].max())):
+            a0, b0 = a_ % alive.size, b_ % alive.size
+            if a0 == b0 or dropped[a0] or dropped[b0]:
+                continue
+            if np.linalg.norm(sub_img[a_] - sub_img[b_]) < r[alive[a0]] + r[alive[b0]]:
+                dropped[max(a0, b0)] = True
+        keep = alive[~dropped]
+        keep = np.array(keep, int)
+        out[idx[keep]] = cand[keep]
+        placed_pos = np.vstack([placed_pos, cand[keep]])
+        placed_r = np.concatenate([placed_r, r[keep]])
+        done = set(idx[keep].tolist())
+        todo = [i for i in todo if i not in done]
+    raise RuntimeError("could not place the SAG charge")
 
 
 def build(case, scale=1):
@@ -137,8 +151,12 @@ def build(case, scale=1):
         omega = 0.75 * math.sqrt(2 * G / spec["diameter"])
     else:
         omega = 0.75 * math.sqrt(2 * G / (spec["diameter"] - spec["d"]))
-    # like-with-like: LIGGGHTS' closed-form Hertz damping and its EPSD2 rolling model
-    sim = Simulation(mats, ContactModel("hertz", rolling="epsd2", damping="liggghts"), gravity=(0, -G, 0),
+    # like-with-like: LIGGGHTS' closed-form Hertz damping, its EPSD2 rolling model and its rolling
+    # resistance on the particle's absolute spin at the (rotating) mesh liner
+    # and, as LIGGGHTS' hertz model by default (limitForce off), attractive normal force at the end of a contact
+    contact = ContactModel("hertz", rolling="epsd2", damping="liggghts", wall_rolling=args_wall_rolling[0],
+                           limit_force=False)
+    sim = Simulation(mats, contact, gravity=(0, -G, 0),
                      periodic_z=(0.0, length), time_step_fraction=0.2)
     liner = lifter_liner_mesh(spec["diameter"], length, spec["n_lifters"], spec["lifter"], spec["lifter"], "liner",
                               angular_speed=0.0, n_z=4 * scale)
@@ -159,6 +177,7 @@ def peak_rss_mb():
 def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
     t_build = time.perf_counter()
     sim, omega, length = build(case, scale)
+    sim.events.keep = False  # count and sum the events, keep none: memory is the engine's own
     sim.run(steps=1)  # compile (cached after the first run) and set up
     build_s = time.perf_counter() - t_build
     sim.run(settle)
@@ -171,7 +190,7 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
     steps = sim.step - steps0
     torque = (sim.wall_angular_impulse[0, 2] - imp0) / (steps * sim.time_step)
     n = len(sim.state)
-    return dict(code="millsim", case=case, n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
+    return dict(code="millsim", case=case, wall_rolling=args_wall_rolling[0], n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
                 particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
                 bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
                 threads=sim._n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
@@ -203,10 +222,14 @@ def main(argv=None):
     ap.add_argument("--case", choices=sorted(CASES), default="S")
     ap.add_argument("--scale", type=int, default=1, help="multiply the slice length (and particle count)")
     ap.add_argument("--measure", type=float, default=1.0, help="timed window (s of simulated time)")
-    ap.add_argument("--spin", type=float, default=2.0)
+    ap.add_argument("--spin", type=float, default=2.0, help="spin-up before the timed window (s)")
+    ap.add_argument("--settle", type=float, default=0.3, help="settling at rest (s)")
     ap.add_argument("--liggghts", action="store_true", help="also run LIGGGHTS 3.8 on the same case")
+    ap.add_argument("--wall-rolling", choices=["absolute", "relative"], default="absolute",
+                    help="rolling resistance at the liner on the absolute spin (as LIGGGHTS) or relative to it")
     args = ap.parse_args(argv)
-    result = run_millsim(args.case, args.scale, spin=args.spin, measure=args.measure)
+    args_wall_rolling[0] = args.wall_rolling
+    result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure)
     if args.liggghts:
         if args.case == "SAG" or args.scale != 1:
             print("LIGGGHTS decks exist for cases S and M at scale 1 only", file=sys.stderr)

@@ -125,8 +125,13 @@ def _figures(output, power, sim, case, since):
     speed = np.linalg.norm(st.velocity, axis=1)
     fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
     sc = ax.scatter(st.position[:, 0], st.position[:, 1], c=speed, s=6, cmap="viridis")
-    theta = np.linspace(0, 2 * np.pi, 200)
-    ax.plot(case.diameter / 2 * np.cos(theta), case.diameter / 2 * np.sin(theta), "k-", lw=1)
+    from millsim.geometry import lifter_liner_profile
+
+    prof = lifter_liner_profile(case.diameter, case.n_lifters, case.lifter_height, case.lifter_width)
+    angle = sim.wall_angle(0)
+    c, s = np.cos(angle), np.sin(angle)
+    prof = prof @ np.array([[c, s], [-s, c]])
+    ax.fill(np.r_[prof[:, 0], prof[0, 0]], np.r_[prof[:, 1], prof[0, 1]], fill=False, ec="k", lw=1)
     ax.set_aspect("equal")
     ax.set(xlabel="x (m)", ylabel="y (m)", title=f"charge at t = {sim.time:.2f} s")
     fig.colorbar(sc, ax=ax, label="speed (m/s)")

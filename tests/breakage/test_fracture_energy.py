@@ -114,3 +114,19 @@ def test_negative_energy_and_size_rejected():
         breakage_probability(-1.0, 80.0, 0.4)
     with pytest.raises(InputError, match="size_mm"):
         fracture_energy_median(0.0, **SEED002)
+
+
+def test_emax_size_law_truncates_each_size_at_its_own_emax():
+    dist = FractureEnergyDistribution(44.9, 4.3, 1.28, 0.46, e_max_inf=400.0)
+    for size in (1.0, 5.0, 50.0):
+        e_max = 400.0 * (1 + (4.3 / size) ** 1.28)
+        assert dist.e_max(size) == pytest.approx(e_max)
+        assert dist.probability(e_max, size) == 1.0
+        sample = dist.sample(np.full(3000, size), rng=int(size))
+        assert sample.max() < e_max
+        assert stats.kstest(sample, lambda x: dist.probability(x, size)).pvalue > 0.01
+
+
+def test_emax_choices_are_exclusive():
+    with pytest.raises(InputError, match="not both"):
+        FractureEnergyDistribution(44.9, 4.3, 1.28, 0.46, e_max_ratio=5.0, e_max_inf=400.0)

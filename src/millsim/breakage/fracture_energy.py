@@ -129,8 +129,10 @@ class FractureEnergyDistribution:
     ----------
     e_inf, d0_mm, phi: size law of the median, E50(d) = e_inf [1 + (d0/d)^phi] (J/kg, mm, -).
     sigma: standard deviation of ln E* (-).
-    e_max_ratio: Emax(d) = e_max_ratio * E50(d); ``None`` (the default) means no truncation
-        (Emax infinite), the choice to make when the source gives no Emax (seed 002 gives none).
+    e_max_ratio: Emax(d) = e_max_ratio * E50(d).
+    e_max_inf: Emax(d) = e_max_inf [1 + (d0/d)^phi], the size law of the median with its own
+        large-size limit (J/kg). Give at most one of the two; neither (the default) means no
+        truncation (Emax infinite), the choice to make when the source gives no Emax (seed 002).
     """
 
     e_inf: float
@@ -138,6 +140,7 @@ class FractureEnergyDistribution:
     phi: float
     sigma: float
     e_max_ratio: float | None = None
+    e_max_inf: float | None = None
 
     def __post_init__(self):
         require_positive("e_inf", self.e_inf)
@@ -146,6 +149,11 @@ class FractureEnergyDistribution:
         require_positive("sigma", self.sigma)
         if self.e_max_ratio is not None and not self.e_max_ratio > 1.0:
             raise InputError(f"e_max_ratio = {self.e_max_ratio!r} is invalid: it must be > 1 (or None for no truncation)")
+        if self.e_max_inf is not None:
+            if self.e_max_ratio is not None:
+                raise InputError("give e_max_ratio or e_max_inf, not both")
+            if not self.e_max_inf > self.e_inf:
+                raise InputError(f"e_max_inf = {self.e_max_inf!r} is invalid: it must exceed e_inf = {self.e_inf!r}")
 
     def median(self, size_mm):
         """E50(d), J/kg."""
@@ -153,9 +161,18 @@ class FractureEnergyDistribution:
 
     def e_max(self, size_mm):
         """Emax(d), J/kg (inf when untruncated)."""
-        if self.e_max_ratio is None:
-            return math.inf
-        return float(self.e_max_ratio * self.median(size_mm))
+        if self.e_max_ratio is not None:
+            return float(self.e_max_ratio * self.median(size_mm))
+        if self.e_max_inf is not None:
+            return float(fracture_energy_median(size_mm, self.e_max_inf, self.d0_mm, self.phi))
+        return math.inf
+
+    def _e_max_array(self, sizes):
+        if self.e_max_ratio is not None:
+            return self.e_max_ratio * self.median(sizes)
+        if self.e_max_inf is not None:
+            return fracture_energy_median(sizes, self.e_max_inf, self.d0_mm, self.phi)
+        return None
 
     def probability(self, energy, size_mm):
         """P(E; d) of :func:`breakage_probability` for particles of one size."""
@@ -169,11 +186,11 @@ class FractureEnergyDistribution:
         rng = np.random.default_rng(rng)
         u = rng.random(sizes.size)
         e50 = self.median(sizes)
-        e_star50 = e50 if self.e_max_ratio is None else e50 * self.e_max_ratio / (self.e_max_ratio - 1.0)
+        e_max = self._e_max_array(sizes)
+        if e_max is None:
+            return e50 * np.exp(math.sqrt(2.0) * self.sigma * erfinv(2.0 * u - 1.0))
+        e_star50 = e50 * e_max / (e_max - e50)
         e_star = e_star50 * np.exp(math.sqrt(2.0) * self.sigma * erfinv(2.0 * u - 1.0))
-        if self.e_max_ratio is None:
-            return e_star
-        e_max = self.e_max_ratio * e50
         return e_star * e_max / (e_max + e_star)
 
     def median_broken(self, energy, size_mm):

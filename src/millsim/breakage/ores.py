@@ -30,9 +30,11 @@ class TavaresParameters(BaseModel):
     A: float = Field(gt=0, le=100)
     b_prime: float = Field(gt=0)
     e_max_ratio: float | None = Field(default=None, gt=1)
+    e_max_inf_j_per_kg: float | None = Field(default=None, gt=0)
 
     def distribution(self) -> FractureEnergyDistribution:
-        return FractureEnergyDistribution(self.e_inf_j_per_kg, self.d0_mm, self.phi, self.sigma, self.e_max_ratio)
+        return FractureEnergyDistribution(self.e_inf_j_per_kg, self.d0_mm, self.phi, self.sigma, self.e_max_ratio,
+                                          self.e_max_inf_j_per_kg)
 
 
 class JKParameters(BaseModel):

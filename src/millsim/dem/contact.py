@@ -63,7 +63,8 @@ P_LIMIT_FORCE = 2
 P_KT_RATIO = 3
 P_V_CHAR = 4
 P_ETA_ROLL = 5
-N_MODEL_PARAMS = 6
+P_WALL_ROLL_ABSOLUTE = 6  # 1: rolling resistance at walls acts on the particle's absolute spin (LIGGGHTS)
+N_MODEL_PARAMS = 7
 
 
 @njit(cache=True, inline="always")

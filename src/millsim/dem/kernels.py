@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from millsim.dem.contact import (
+    P_WALL_ROLL_ABSOLUTE,
     H_DELTA_MAX,
     H_E_LOADING,
     H_E_NORMAL,
@@ -405,9 +406,10 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 vrx = vel[i, 0] - arm * (omega[i, 1] * nz - omega[i, 2] * ny) - wvx
                 vry = vel[i, 1] - arm * (omega[i, 2] * nx - omega[i, 0] * nz) - wvy
                 vrz = vel[i, 2] - arm * (omega[i, 0] * ny - omega[i, 1] * nx) - wvz
-                wrx = omega[i, 0] - om * kin[3]
-                wry = omega[i, 1] - om * kin[4]
-                wrz = omega[i, 2] - om * kin[5]
+                om_roll = 0.0 if model[P_WALL_ROLL_ABSOLUTE] > 0.0 else om
+                wrx = omega[i, 0] - om_roll * kin[3]
+                wry = omega[i, 1] - om_roll * kin[4]
+                wrz = omega[i, 2] - om_roll * kin[5]
                 mi = material[i]
                 mw = wall_material[w]
                 delta = ri - cand_d[k]
@@ -449,9 +451,10 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                         vry = vel[i, 1] - ri * (omega[i, 2] * nx - omega[i, 0] * nz) - om * (kin[5] * ox - kin[3] * oz)
                         vrz = vel[i, 2] - ri * (omega[i, 0] * ny - omega[i, 1] * nx) - om * (kin[3] * oy - kin[4] * ox)
                         vn = vrx * nx + vry * ny + vrz * nz
-                        wrx = omega[i, 0] - om * kin[3]
-                        wry = omega[i, 1] - om * kin[4]
-                        wrz = omega[i, 2] - om * kin[5]
+                        om_roll = 0.0 if model[P_WALL_ROLL_ABSOLUTE] > 0.0 else om
+                        wrx = omega[i, 0] - om_roll * kin[3]
+                        wry = omega[i, 1] - om_roll * kin[4]
+                        wrz = omega[i, 2] - om_roll * kin[5]
                         wn = wrx * nx + wry * ny + wrz * nz
                         contact_separate(wall_hist, row, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
                                          (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,

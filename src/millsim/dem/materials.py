@@ -19,8 +19,16 @@ from millsim.dem.contact_laws import (
     damping_ratio_for_restitution,
     damping_ratio_from_restitution,
 )
-from millsim.dem.contact import N_MODEL_PARAMS, P_ETA_ROLL, P_KT_RATIO, P_LIMIT_FORCE, P_NORMAL_MODEL, \
-    P_ROLLING_MODEL, P_V_CHAR
+from millsim.dem.contact import (
+    N_MODEL_PARAMS,
+    P_ETA_ROLL,
+    P_KT_RATIO,
+    P_LIMIT_FORCE,
+    P_NORMAL_MODEL,
+    P_ROLLING_MODEL,
+    P_V_CHAR,
+    P_WALL_ROLL_ABSOLUTE,
+)
 
 
 @dataclass(frozen=True)
@@ -75,7 +83,10 @@ class ContactModel:
     gives the pair's restitution exactly for the chosen law and clipping (see
     :func:`~millsim.dem.contact_laws.damping_ratio_for_restitution`); "liggghts" uses the closed-form
     beta = ln e / sqrt(ln^2 e + pi^2) as EDEM and LIGGGHTS do (Hertz then rebounds about 5 % faster
-    at e = 0.6), for like-with-like comparisons.
+    at e = 0.6), for like-with-like comparisons. wall_rolling: "relative" resists the spin relative to
+    the wall (omega_i - Omega_wall, frame independent); "absolute" resists the particle's own spin, as
+    LIGGGHTS 3.8 does at mesh walls (surface_model_default.h), which brakes a particle carried round
+    with a rotating liner.
     """
 
     normal: str = "hertz"
@@ -85,8 +96,12 @@ class ContactModel:
     rolling_damping: float = 0.3
     limit_force: bool = True
     damping: str = "exact"
+    wall_rolling: str = "relative"
 
     def __post_init__(self):
+        if self.wall_rolling not in ("relative", "absolute"):
+            raise InputError(f"wall_rolling = {self.wall_rolling!r} is invalid: choose 'relative' (rolling resistance "
+                             "on the spin relative to the wall) or 'absolute' (on the particle's own spin, as LIGGGHTS)")
         if self.damping not in ("exact", "liggghts"):
             raise InputError(f"damping = {self.damping!r} is invalid: choose 'exact' (restitution in = restitution out) "
                              "or 'liggghts' (the closed-form beta of EDEM/LIGGGHTS)")
@@ -109,6 +124,7 @@ class ContactModel:
         p[P_KT_RATIO] = self.tangential_stiffness_ratio
         p[P_V_CHAR] = self.characteristic_velocity
         p[P_ETA_ROLL] = self.rolling_damping
+        p[P_WALL_ROLL_ABSOLUTE] = 1.0 if self.wall_rolling == "absolute" else 0.0
         return p
 
 

@@ -172,6 +172,12 @@ class Simulation:
         rot = wall.rotation
         return np.asarray(rot.axis, float), float(rot.angular_speed)
 
+    def wall_angle(self, wall_index):
+        """The angle (rad) a wall has turned through about its axis so far."""
+        if self._ready:
+            return float(self._wall_kin[wall_index, 7])
+        return float(self.walls[wall_index].rotation.angle)
+
     def attach(self, logger, every):
         """Call ``logger(sim)`` every ``every`` seconds of simulated time (at the end of that step)."""
         if not every > 0:

@@ -1,0 +1,57 @@
+import json
+import math
+
+import pytest
+from typer.testing import CliRunner
+
+from millsim._validation import InputError
+from millsim.cli import app
+from millsim.mill import DrumSlice, critical_speed
+
+
+def test_critical_speed_standard_and_ball_corrected():
+    assert critical_speed(0.8) == pytest.approx(math.sqrt(2 * 9.81 / 0.8))
+    assert critical_speed(0.8, 0.015) == pytest.approx(math.sqrt(2 * 9.81 / 0.785))
+    # bench case S: 75 % of critical with D - d
+    assert 0.75 * critical_speed(0.8, 0.015) == pytest.approx(3.7494, abs=1e-3)
+
+
+def test_ball_count_from_filling_and_porosity():
+    case = DrumSlice(diameter=0.8, length=0.2, ball_diameter=0.015)
+    assert case.n_balls() == 10240  # the bench README's case S
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(filling=0.6), "filling"),
+    (dict(filling=0.0), "filling"),
+    (dict(speed_fraction_critical=1.6), "speed_fraction_critical"),
+    (dict(lifter_height=0.08), "lifter_height"),
+    (dict(length=0.02), "three ball"),
+])
+def test_bad_mill_input_names_the_field(kwargs, field):
+    with pytest.raises(InputError, match=field):
+        DrumSlice(**kwargs)
+
+
+def test_millsim_run_writes_summary_and_figures(tmp_path):
+    out = tmp_path / "res"
+    result = CliRunner().invoke(app, ["run", "--output", str(out), "--simulated", "0.8", "--warmup", "0.3"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["n_particles"] == 1215 and summary["seed"] == 12345
+    # a lifted charge at 75 % of critical draws power: tens of watts for this slice
+    assert 5.0 < summary["net_power_w"] < 50.0
+    assert summary["net_power_w_stderr"] < 0.3 * summary["net_power_w"]
+    assert (out / "power_trace.png").stat().st_size > 5000
+    assert (out / "charge_snapshot.png").stat().st_size > 5000
+
+
+def test_same_seed_same_numbers(tmp_path):
+    runs = []
+    for k in range(2):
+        out = tmp_path / f"r{k}"
+        result = CliRunner().invoke(app, ["run", "--output", str(out), "--simulated", "0.4", "--warmup", "0.1"])
+        assert result.exit_code == 0, result.output
+        runs.append(json.loads((out / "summary.json").read_text()))
+    assert runs[0]["net_power_w"] == runs[1]["net_power_w"]
+    assert runs[0]["collisions"] == runs[1]["collisions"]
