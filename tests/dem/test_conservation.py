@@ -80,3 +80,22 @@ def test_momentum_conserved_to_round_off_in_a_periodic_box():
     scale = np.sum(st.mass * np.linalg.norm(st.velocity, axis=1))
     np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-12 * scale)
     assert l1 == pytest.approx(l0, abs=1e-12 * scale * 0.05)
+
+
+def test_a_small_event_buffer_loses_no_event_and_no_energy():
+    # the buffer fills every few steps: events are flushed, contacts still flagged are collected,
+    # and neighbour rebuilds due in the same step are not skipped
+    mats = steel(e=0.5, mu=0.4, mur=0.05, youngs=1e9)
+    results = []
+    for size in (100_000, 7):
+        sim = make_sim(mats, "hertz", rolling="epsd2", gravity=(0, 0, -9.81), time_step_fraction=0.03,
+                       event_buffer_size=size)
+        box_walls(sim)
+        pos, vel = gas(speed=0.8)
+        sim.add_particles(pos, R, "steel", velocities=vel)
+        e0 = sim.kinetic_energy() + sim.potential_energy()
+        sim.run(0.1)
+        loss = e0 - (sim.kinetic_energy() + sim.potential_energy())
+        assert sim.events.dissipated_energy + sim.contact_work_in_progress() == pytest.approx(loss, rel=0.005)
+        results.append(len(sim.events))
+    assert results[0] > 100

@@ -27,7 +27,7 @@ from millsim.dem.kernels import N_EV, WALL_CYLINDER, WALL_MESH, WALL_PLANE, coll
 from millsim.dem.materials import ContactModel, Materials
 from millsim.dem.neighbor import build_pairs, transfer_history
 from millsim.dem.state import KINDS, ParticleState
-from millsim.dem.step import STOP_EVENTS_FULL, STOP_NAN, STOP_REBUILD, run_block
+from millsim.dem.step import STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD, STOP_NAN, STOP_REBUILD, run_block
 from millsim.dem.walls import Cylinder, Plane, TriangleMesh, build_triangle_grid, mesh_with_periodic_images
 
 
@@ -445,11 +445,11 @@ class Simulation:
             self.time += done * self.time_step
             if n_ev:
                 self.events.append(self._event_buffer[:n_ev].copy())
-            if reason == STOP_EVENTS_FULL:
+            if reason in (STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD):
                 self._flush_pending_events()
-            elif reason == STOP_NAN:
+            if reason == STOP_NAN:
                 raise SimulationUnstable(self._instability_message("a position or velocity became NaN"))
-            elif reason == STOP_REBUILD:
+            if reason in (STOP_REBUILD, STOP_FLUSH_AND_REBUILD):
                 self._rebuild()
         self.wall_contact_overflow += int(overflow[0])
 

@@ -26,6 +26,7 @@ STOP_DONE = 0
 STOP_REBUILD = 1
 STOP_EVENTS_FULL = 2
 STOP_NAN = 3
+STOP_FLUSH_AND_REBUILD = 4
 
 
 @njit(cache=True)
@@ -89,10 +90,12 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
                 k = collect_events(pair_start, pair_j, hist, touch, wall_hist, wall_touch, wall_slot_id, n_slots,
                                    particle_id, mass, radius, time, events[n_events:])
             n_events += min(k, events.shape[0] - n_events)
-            if n_events >= events.shape[0]:
-                return s + 1, STOP_EVENTS_FULL, n_events
+        full = n_events >= events.shape[0]
         if not math.isfinite(max_d2):
             return s + 1, STOP_NAN, n_events
         if max_d2 > half_skin_sq:
-            return s + 1, STOP_REBUILD, n_events
+            # a rebuild is never skipped, even when the event buffer filled in the same step
+            return s + 1, STOP_FLUSH_AND_REBUILD if full else STOP_REBUILD, n_events
+        if full:
+            return s + 1, STOP_EVENTS_FULL, n_events
     return n_steps, STOP_DONE, n_events
