@@ -26,6 +26,7 @@ import numpy as np
 
 from millsim.dem import ContactModel, Materials, Simulation
 from millsim.geometry import lifter_liner_mesh
+from millsim.mill import DrumSlice
 
 G = 9.81
 args_wall_rolling = ["absolute"]
@@ -40,24 +41,9 @@ RHO_STEEL, RHO_ROCK, YOUNGS, NU = 7800.0, 2700.0, 1.0e8, 0.3
 def lattice_charge(case, d, length, seed=12345):
     """The LIGGGHTS deck's start (gen.py): a jittered square lattice filling from the bottom."""
     spec = CASES[case]
-    radius = spec["diameter"] / 2
-    n = int(round(0.30 * 0.60 * math.pi * radius**2 * length / (math.pi * d**3 / 6)))
-    rng = np.random.default_rng(seed)
-    a = 1.10 * d
-    nz = int(length // (1.10 * d))
-    az = length / nz
-    rmax = radius - spec["lifter"] - 0.6 * d
-    g = np.arange(-rmax, rmax + a, a)
-    xx, yy = np.meshgrid(g, g, indexing="ij")
-    inside = xx**2 + yy**2 < rmax**2
-    xy = np.stack([xx[inside], yy[inside]], 1)
-    xy = xy[np.lexsort((xy[:, 0], xy[:, 1]))]
-    rows = int(math.ceil(n / nz))
-    pts = np.repeat(xy[:rows], nz, axis=0)
-    z = np.tile((np.arange(nz) + 0.5) * az, rows)
-    pts = np.c_[pts, z][:n]
-    pts[:, :2] += rng.uniform(-0.03 * d, 0.03 * d, size=(n, 2))
-    return pts
+    return DrumSlice(diameter=spec["diameter"], length=length, n_lifters=spec["n_lifters"],
+                     lifter_height=spec["lifter"], lifter_width=spec["lifter"], ball_diameter=d,
+                     seed=seed).initial_positions()
 
 
 def sag_charge(length, seed=12345):
