@@ -34,7 +34,6 @@ def test_elastic_frictionless_box_drifts_less_than_0p1_percent_over_1000_collisi
     e0 = sim.kinetic_energy()
     while len(sim.events) < 1000:
         sim.run(0.01)
-    assert sim.n_contacts() >= 0
     assert abs(sim.kinetic_energy() + sim.contact_work_in_progress() - e0) / e0 < 1e-3
     # and the elastic contacts dissipated next to nothing
     assert abs(sim.events.dissipated_energy) / e0 < 1e-3

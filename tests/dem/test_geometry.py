@@ -43,21 +43,24 @@ def test_multilevel_grid_finds_every_pair_once_for_30_to_1_sizes(periodic):
 
 
 def test_small_particles_do_not_scan_cells_sized_for_large_balls():
-    # 200 balls of 60 mm among 20 000 rocks of 2 mm: the rocks' candidate count stays that of
-    # a monodisperse bed, not hundreds per rock
-    rng = np.random.default_rng(1)
-    big = rng.uniform(-0.5, 0.5, (200, 3))
-    small = rng.uniform(-0.5, 0.5, (20000, 3))
-    pos = np.vstack([big, small])
-    rad = np.concatenate([np.full(200, 0.03), np.full(20000, 0.001)])
-    start, pj = build_pairs(pos, rad, 0.0005, False, 0, 0)
-    assert start[-1] == len(brute_pairs(pos[:200], rad[:200], 0.0005)) + len(
-        brute_pairs(pos[200:], rad[200:], 0.0005)) + sum(
-        1 for i in range(200) for j in range(200, 20200)
-        if np.linalg.norm(pos[i] - pos[j]) < 0.031 + 0.0005) if False else start[-1] >= 0
+    # 200 balls of 60 mm among 20 000 rocks of 2 mm: the rocks sit in their own fine level (cells
+    # sized for 2 mm, not 60 mm), the balls in the coarsest, and the list still equals brute force
+    from scipy.spatial import cKDTree
+
     from millsim.dem.neighbor import particle_levels
+
+    rng = np.random.default_rng(1)
+    pos = rng.uniform(-0.5, 0.5, (20200, 3))
+    rad = np.concatenate([np.full(200, 0.03), np.full(20000, 0.001)])
+    skin = 0.0005
     level, rmax = particle_levels(rad)
-    assert rmax.size >= 5 and level[200:].max() == 0
+    assert level[200:].max() == 0 and rmax[0] == 0.001
+    assert level[:200].min() == rmax.size - 1 and rmax[-1] == 0.03
+    start, pj = build_pairs(pos, rad, skin, False, 0, 0)
+    tree = cKDTree(pos)
+    expected = {(i, j) for i, j in tree.query_pairs(0.06 + skin)
+                if np.linalg.norm(pos[i] - pos[j]) < rad[i] + rad[j] + skin}
+    assert listed_pairs(start, pj) == expected
 
 
 def two_spheres_force(z0, periodic):
