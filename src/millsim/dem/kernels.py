@@ -291,6 +291,23 @@ def _rotate(x, y, z, ux, uy, uz, c, s):
             z * c + kz * s + uz * d * (1.0 - c))
 
 
+@njit(cache=True, inline="always")
+def _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz, kin, absolute_roll):
+    """Velocity of particle i's surface relative to the wall's at a contact point, and the rolling spin.
+
+    (ox, oy, oz) is the contact point relative to the wall's rotation origin, where the wall moves at
+    Omega u x r; the particle's surface moves at v_i - arm omega_i x n. The rolling spin is
+    omega_i - Omega u, or omega_i alone with ``absolute_roll`` (as LIGGGHTS).
+    """
+    om = kin[6]
+    vrx = vel[i, 0] - arm * (omega[i, 1] * nz - omega[i, 2] * ny) - om * (kin[4] * oz - kin[5] * oy)
+    vry = vel[i, 1] - arm * (omega[i, 2] * nx - omega[i, 0] * nz) - om * (kin[5] * ox - kin[3] * oz)
+    vrz = vel[i, 2] - arm * (omega[i, 0] * ny - omega[i, 1] * nx) - om * (kin[3] * oy - kin[4] * ox)
+    om_roll = 0.0 if absolute_roll else om
+    return (vrx, vry, vrz, omega[i, 0] - om_roll * kin[3], omega[i, 1] - om_roll * kin[4],
+            omega[i, 2] - om_roll * kin[5])
+
+
 MAX_WALL_CANDIDATES = 16
 MAX_CELL_TRIANGLES = 32
 SMOOTH_FACET_COS = math.cos(math.radians(15.0))
@@ -395,21 +412,10 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 wall_normal[row, 0], wall_normal[row, 1], wall_normal[row, 2] = cand_n[k, 0], cand_n[k, 1], cand_n[k, 2]
                 nx, ny, nz = cand_n[k, 0], cand_n[k, 1], cand_n[k, 2]
                 kin = wall_kin[w]
-                # wall surface velocity at the contact point: Omega u x (p - origin)
-                om = kin[6]
                 ox, oy, oz = cand_p[k, 0] - kin[0], cand_p[k, 1] - kin[1], cand_p[k, 2] - kin[2]
-                wvx = om * (kin[4] * oz - kin[5] * oy)
-                wvy = om * (kin[5] * ox - kin[3] * oz)
-                wvz = om * (kin[3] * oy - kin[4] * ox)
-                # particle surface velocity at the contact point (arm = distance to it): v_i - a omega_i x n
-                arm = cand_d[k]
-                vrx = vel[i, 0] - arm * (omega[i, 1] * nz - omega[i, 2] * ny) - wvx
-                vry = vel[i, 1] - arm * (omega[i, 2] * nx - omega[i, 0] * nz) - wvy
-                vrz = vel[i, 2] - arm * (omega[i, 0] * ny - omega[i, 1] * nx) - wvz
-                om_roll = 0.0 if model[P_WALL_ROLL_ABSOLUTE] > 0.0 else om
-                wrx = omega[i, 0] - om_roll * kin[3]
-                wry = omega[i, 1] - om_roll * kin[4]
-                wrz = omega[i, 2] - om_roll * kin[5]
+                arm = cand_d[k]  # centre to contact point
+                vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz,
+                                                                       kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
                 mi = material[i]
                 mw = wall_material[w]
                 delta = ri - cand_d[k]
@@ -445,16 +451,10 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                         nx, ny, nz = wall_normal[row, 0], wall_normal[row, 1], wall_normal[row, 2]
                         w = wall_slot_id[row]
                         kin = wall_kin[w]
-                        om = kin[6]
                         ox, oy, oz = px - ri * nx - kin[0], py - ri * ny - kin[1], pz - ri * nz - kin[2]
-                        vrx = vel[i, 0] - ri * (omega[i, 1] * nz - omega[i, 2] * ny) - om * (kin[4] * oz - kin[5] * oy)
-                        vry = vel[i, 1] - ri * (omega[i, 2] * nx - omega[i, 0] * nz) - om * (kin[5] * ox - kin[3] * oz)
-                        vrz = vel[i, 2] - ri * (omega[i, 0] * ny - omega[i, 1] * nx) - om * (kin[3] * oy - kin[4] * ox)
+                        vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(
+                            vel, omega, i, ri, nx, ny, nz, ox, oy, oz, kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
                         vn = vrx * nx + vry * ny + vrz * nz
-                        om_roll = 0.0 if model[P_WALL_ROLL_ABSOLUTE] > 0.0 else om
-                        wrx = omega[i, 0] - om_roll * kin[3]
-                        wry = omega[i, 1] - om_roll * kin[4]
-                        wrz = omega[i, 2] - om_roll * kin[5]
                         wn = wrx * nx + wry * ny + wrz * nz
                         contact_separate(wall_hist, row, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
                                          (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
