@@ -192,3 +192,35 @@ def test_liner_mesh_from_stl_in_mm(tmp_path):
     back = TriangleMesh.from_stl(path, "wall", scale=0.001)
     assert len(back.faces) == len(liner.faces) == 1056
     np.testing.assert_allclose(np.sort(back.vertices, axis=0), np.sort(liner.vertices, axis=0), atol=1e-6)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(time_step=-1e-5), "time_step"), (dict(time_step_fraction=0.0), "time_step_fraction"),
+    (dict(skin=0.0), "skin"), (dict(max_overlap_fraction=-0.1), "max_overlap_fraction"),
+    (dict(wall_slots=0), "wall_slots"), (dict(event_buffer_size=0), "event_buffer_size"),
+    (dict(periodic_z=(0.1, 0.0)), "periodic_z"), (dict(gravity=(0, 0)), "gravity"),
+])
+def test_bad_simulation_options_name_the_field(kwargs, field):
+    with pytest.raises(InputError, match=field):
+        make_sim(steel(), "hertz", **kwargs)
+
+
+def test_bad_particles_and_materials_name_the_field():
+    from millsim.dem import Materials
+
+    with pytest.raises(InputError, match="restitution"):
+        Materials().add("a", 1000, 1e8, 0.3).set_pair("a", "a", 1.2, 0.3)
+    with pytest.raises(InputError, match="density"):
+        Materials().add("a", -1, 1e8, 0.3)
+    sim = make_sim(steel(), "hertz")
+    with pytest.raises(InputError, match="radius"):
+        sim.add_particles([[0, 0, 0]], -0.01, "steel")
+    with pytest.raises(InputError, match="not defined"):
+        sim.add_particles([[0, 0, 0]], 0.01, "granite")
+    sim.add_particles([[0, 0, 0]], 0.01, "steel")
+    with pytest.raises(InputError, match="overlapping"):
+        sim.add_particles([[0.005, 0, 0]], 0.01, "steel")
+    too_long = make_sim(steel(), "hertz", time_step=1.0)
+    too_long.add_particles([[0, 0, 0]], 0.01, "steel")
+    with pytest.raises(InputError, match="stability bound"):
+        too_long.run(steps=1)  # checked before any kernel runs

@@ -75,6 +75,16 @@ class Simulation:
             raise InputError(f"time_step = {time_step!r} is invalid: it must be > 0 (s)")
         if not 0 < time_step_fraction <= 1:
             raise InputError(f"time_step_fraction = {time_step_fraction!r} is invalid: it must lie in (0, 1]")
+        for name, value, low in (("max_overlap_fraction", max_overlap_fraction, 0.0),
+                                 ("placement_tolerance", placement_tolerance, -1e-300)):
+            if not (value > low and math.isfinite(value)):
+                raise InputError(f"{name} = {value!r} is invalid: it must be {'> 0' if low == 0 else '>= 0'} and finite")
+        for name, value in (("wall_slots", wall_slots), ("event_buffer_size", event_buffer_size),
+                            ("check_every", check_every)):
+            if int(value) != value or value < 1:
+                raise InputError(f"{name} = {value!r} is invalid: it must be a whole number >= 1")
+        if skin is not None and not (skin > 0 and math.isfinite(skin)):
+            raise InputError(f"skin = {skin!r} is invalid: it must be > 0 (m)")
         self.requested_time_step = time_step
         self.time_step_fraction = time_step_fraction
         self.requested_skin = skin
