@@ -44,6 +44,35 @@ def test_millsim_run_writes_summary_and_figures(tmp_path):
     assert summary["net_power_w_stderr"] < 0.3 * summary["net_power_w"]
     assert (out / "power_trace.png").stat().st_size > 5000
     assert (out / "charge_snapshot.png").stat().st_size > 5000
+    assert (out / "energy_spectra.png").stat().st_size > 5000
+    spectra = json.loads((out / "spectra_summary.json").read_text())
+    assert spectra["contact_classes"]["ball-ball"]["collision_frequency_per_s"] > 0
+    # dissipation against the liner's work: a part-revolution after a short warm-up, so only roughly
+    assert 0.8 < summary["energy_balance"] < 1.2
+    assert not (out / "events.h5").exists()  # only with --record-events
+
+
+def test_millsim_spectra_recomputes_from_recorded_events(tmp_path):
+    out = tmp_path / "res"
+    result = CliRunner().invoke(app, ["run", "--output", str(out), "--simulated", "0.5", "--warmup", "0.3",
+                                      "--record-events"])
+    assert result.exit_code == 0, result.output
+    first = json.loads((out / "spectra_summary.json").read_text())
+    (out / "spectra.nc").unlink()
+    result = CliRunner().invoke(app, ["spectra", str(out), str(out), "--compare", str(tmp_path / "cmp")])
+    assert result.exit_code == 0, result.output
+    again = json.loads((out / "spectra_summary.json").read_text())
+    assert (out / "spectra.nc").exists()
+    assert again["contact_classes"]["ball-ball"]["collision_frequency_per_s"] == \
+        first["contact_classes"]["ball-ball"]["collision_frequency_per_s"]
+    assert again["energy_balance"] == pytest.approx(first["energy_balance"], rel=1e-12)
+    assert (tmp_path / "cmp_spectra.png").exists() and (tmp_path / "cmp_runs.png").exists()
+
+
+def test_millsim_spectra_without_events_says_which_option_records_them(tmp_path):
+    result = CliRunner().invoke(app, ["spectra", str(tmp_path)])
+    assert result.exit_code != 0
+    assert "--record-events" in result.output
 
 
 def test_same_seed_same_numbers(tmp_path):

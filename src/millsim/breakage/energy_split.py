@@ -18,20 +18,24 @@ def energy_split_stiffness(energy, youngs_1, poisson_1, youngs_2, poisson_2):
     """Split a collision energy E (J) between two bodies by stiffness: E_1 = E k_2/(k_1 + k_2).
 
     Bodies behave as springs in series, so each stores energy in proportion to its compliance;
-    k = Y/(1 - nu^2). A rigid wall (Y = inf) gives the whole energy to the particle.
+    k = Y/(1 - nu^2). A rigid wall (Y = inf) gives the whole energy to the particle (element-wise,
+    so arrays may mix particle pairs and walls; two rigid bodies share equally).
     Use the real elastic moduli even where the DEM contact stiffness was softened.
     Source: Tavares & King (2002); Tavares & Carvalho (2009); EDEM help, Tavares UFRJ model.
     Returns (E_1, E_2) in J.
     """
     require_nonnegative("energy", energy)
     e = np.asarray(energy, float)
-    k1 = contact_stiffness_modulus(youngs_1, poisson_1) if np.all(np.isfinite(youngs_1)) else np.inf
-    if np.all(np.isinf(youngs_2)):
-        return e * 1.0, e * 0.0
-    k2 = contact_stiffness_modulus(youngs_2, poisson_2)
-    if np.all(np.isinf(k1)):
-        return e * 0.0, e * 1.0
-    share_1 = k2 / (k1 + k2)
+    compliance = []
+    for k, y, nu in ((1, youngs_1, poisson_1), (2, youngs_2, poisson_2)):
+        require_positive(f"youngs_modulus_{k}", y, allow_inf=True)
+        require_range(f"poisson_ratio_{k}", nu, -1.0, 0.5, low_open=True, high_open=True)
+        y = np.asarray(y, float)
+        compliance.append((1.0 - np.asarray(nu, float) ** 2) / y)  # 0 for a rigid body
+    c1, c2 = np.broadcast_arrays(*compliance)
+    total = c1 + c2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share_1 = np.where(total > 0, c1 / np.where(total > 0, total, 1.0), 0.5)
     return e * share_1, e * (1.0 - share_1)
 
 
@@ -39,14 +43,15 @@ def energy_split_mass(energy, mass_1, mass_2):
     """Split a collision energy E (J) in proportion to mass, E_i = E m_i/(m_1 + m_2), J.
 
     Both bodies then take the same specific energy E/(m_1 + m_2) (J/kg). This is the rule that
-    assigns a collision's specific energy to the pair as a whole; a wall (mass inf) takes nothing.
+    assigns a collision's specific energy to the pair as a whole; a wall (mass inf) takes nothing
+    and leaves the whole energy to the particle (element-wise).
     Returns (E_1, E_2) in J.
     """
     require_nonnegative("energy", energy)
     require_positive("mass_1", mass_1)
     require_positive("mass_2", mass_2, allow_inf=True)
     e = np.asarray(energy, float)
-    if np.all(np.isinf(mass_2)):
-        return e * 1.0, e * 0.0
-    share_1 = np.asarray(mass_1, float) / (np.asarray(mass_1, float) + np.asarray(mass_2, float))
+    m1, m2 = np.broadcast_arrays(np.asarray(mass_1, float), np.asarray(mass_2, float))
+    wall = np.isinf(m2)
+    share_1 = np.where(wall, 1.0, m1 / np.where(wall, 1.0, m1 + m2))
     return e * share_1, e * (1.0 - share_1)

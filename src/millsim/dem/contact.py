@@ -35,7 +35,7 @@ from millsim.dem.contact_laws import (
     linear_damping_coefficient,
 )
 
-H_SHEAR = 0  # 3: accumulated tangential displacement (m)
+H_SHEAR = 0  # 3: accumulated tangential displacement (m); after separation: the contact point (m)
 H_ROLL = 3  # 3: rolling spring torque (N m)
 H_FT_OLD = 6  # 3: tangential force of the previous step (N)
 H_MR_OLD = 9  # 3: total rolling torque of the previous step (N m)
@@ -221,3 +221,15 @@ def contact_separate(hist, row, vtx_dt, vty_dt, vtz_dt, wtx_dt, wty_dt, wtz_dt):
                                         + hist[row, H_FT_OLD + 2] * vtz_dt)
     hist[row, H_E_ROLLING] += 0.5 * (hist[row, H_MR_OLD] * wtx_dt + hist[row, H_MR_OLD + 1] * wty_dt
                                      + hist[row, H_MR_OLD + 2] * wtz_dt)
+
+
+@njit(cache=True, inline="always")
+def contact_record_point(hist, row, x, y, z):
+    """Keep the contact point at separation (m) in the columns the ended contact no longer needs (H_SHEAR).
+
+    Ended contacts are collected before any neighbour rebuild, so these antisymmetric columns are
+    never flipped while they hold the point.
+    """
+    hist[row, H_SHEAR] = x
+    hist[row, H_SHEAR + 1] = y
+    hist[row, H_SHEAR + 2] = z

@@ -3,7 +3,8 @@
 Columns (all float64): i and j (particle ids; j = -1 - wall index for a wall), t_start and t_end (s),
 e_normal, e_tangential, e_rolling (dissipated energies by channel, J), e_loading (work of the
 loading phase, J), v_impact (normal approach speed at first touch, m/s), delta_max (largest
-overlap, m), m_eff (reduced mass, kg; the particle's mass for a wall).
+overlap, m), m_eff (reduced mass, kg; the particle's mass for a wall), x, y, z (the contact point at
+separation, lab frame, z inside the periodic box, m).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 from millsim.dem.kernels import N_EV
 
 EVENT_COLUMNS = ("i", "j", "t_start", "t_end", "e_normal", "e_tangential", "e_rolling", "e_loading", "v_impact",
-                 "delta_max", "m_eff")
+                 "delta_max", "m_eff", "x", "y", "z")
 assert len(EVENT_COLUMNS) == N_EV
 
 
@@ -38,6 +39,10 @@ class CollisionEvents:
     def subscribe(self, listener):
         """``listener(rows)`` is called with every new block of events (for streaming or binning)."""
         self._listeners.append(listener)
+        return listener
+
+    def unsubscribe(self, listener):
+        self._listeners.remove(listener)
 
     def to_array(self):
         if not self._chunks:

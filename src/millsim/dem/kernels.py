@@ -19,11 +19,13 @@ from millsim.dem.contact import (
     H_E_NORMAL,
     H_E_ROLLING,
     H_E_TANGENTIAL,
+    H_SHEAR,
     H_T_START,
     H_V_IMPACT,
     N_HIST,
     TOUCH_ENDED,
     TOUCH_NONE,
+    contact_record_point,
     contact_separate,
     contact_update,
 )
@@ -35,8 +37,8 @@ WALL_MESH = 2
 
 # event record columns (float64): see millsim.dem.events
 EV_I, EV_J, EV_T_START, EV_T_END, EV_E_NORMAL, EV_E_TANGENTIAL, EV_E_ROLLING, EV_E_LOADING, EV_V_IMPACT, \
-    EV_DELTA_MAX, EV_M_EFF = range(11)
-N_EV = 11
+    EV_DELTA_MAX, EV_M_EFF, EV_X, EV_Y, EV_Z = range(14)
+N_EV = 14
 
 
 @njit(cache=True, parallel=True)
@@ -74,6 +76,8 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, his
                         wn = wrx * nx + wry * ny + wrz * nz
                         contact_separate(hist, p, (vrx - vn * nx) * dt, (vry - vn * ny) * dt, (vrz - vn * nz) * dt,
                                          (wrx - wn * nx) * dt, (wry - wn * ny) * dt, (wrz - wn * nz) * dt)
+                        # the contact point: the surface of i towards j (wrapped into the box by the driver)
+                        contact_record_point(hist, p, pos[i, 0] - ri * nx, pos[i, 1] - ri * ny, pos[i, 2] - ri * nz)
                         touch[p] = TOUCH_ENDED
                         if n_ended < ended_rows.shape[1]:
                             ended_rows[c, n_ended, 0] = i
@@ -162,6 +166,9 @@ def _write_event(out, k, id_i, id_j, hist, row, time, m_eff):
     out[k, EV_V_IMPACT] = hist[row, H_V_IMPACT]
     out[k, EV_DELTA_MAX] = hist[row, H_DELTA_MAX]
     out[k, EV_M_EFF] = m_eff
+    out[k, EV_X] = hist[row, H_SHEAR]
+    out[k, EV_Y] = hist[row, H_SHEAR + 1]
+    out[k, EV_Z] = hist[row, H_SHEAR + 2]
 
 
 @njit(cache=True)
@@ -459,6 +466,7 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                         contact_separate(wall_hist, row, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
                                          (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
                                          (wrz - wn * nz) * dt)
+                        contact_record_point(wall_hist, row, px - ri * nx, py - ri * ny, pz - ri * nz)
                         wall_touch[row] = TOUCH_ENDED
                         if n_ended < ended_rows.shape[1]:
                             ended_rows[c, n_ended, 0] = i

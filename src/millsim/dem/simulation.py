@@ -22,7 +22,7 @@ from millsim._validation import InputError
 from millsim.dem import contact_laws as laws
 from millsim.dem.contact import ANTISYMMETRIC_COLUMNS, N_HIST, TOUCH_NONE
 from millsim.dem.events import CollisionEvents
-from millsim.dem.kernels import N_EV, WALL_CYLINDER, WALL_MESH, WALL_PLANE, collect_events, max_overlap_ratio, \
+from millsim.dem.kernels import EV_Z, N_EV, WALL_CYLINDER, WALL_MESH, WALL_PLANE, collect_events, max_overlap_ratio, \
     pair_property_tables
 from millsim.dem.materials import ContactModel, Materials
 from millsim.dem.neighbor import build_pairs, transfer_history
@@ -194,6 +194,10 @@ class Simulation:
             raise InputError(f"every = {every!r} is invalid: the logger interval must be > 0 (s)")
         self.loggers.append(_Logger(logger, every, None))
         return logger
+
+    def detach(self, logger):
+        """Stop calling a logger attached with :meth:`attach`."""
+        self.loggers = [lg for lg in self.loggers if lg.callback is not logger]
 
     @staticmethod
     def _vec(v, n, name):
@@ -454,7 +458,7 @@ class Simulation:
             self.step += done
             self.time += done * self.time_step
             if n_ev:
-                self.events.append(self._event_buffer[:n_ev].copy())
+                self._emit(self._event_buffer[:n_ev])
             if reason in (STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD):
                 self._flush_pending_events()
             if reason == STOP_NAN:
@@ -463,13 +467,20 @@ class Simulation:
                 self._rebuild()
         self.wall_contact_overflow += int(overflow[0])
 
+    def _emit(self, rows):
+        rows = rows.copy()
+        if self.periodic_z is not None:
+            zlo, zhi = self.periodic_z
+            rows[:, EV_Z] = zlo + np.mod(rows[:, EV_Z] - zlo, zhi - zlo)
+        self.events.append(rows)
+
     def _flush_pending_events(self):
         while True:
             k = collect_events(self._pair_start, self._pair_j, self._hist, self._touch, self._wall_hist,
                                self._wall_touch, self._wall_slot_id, self.wall_slots, self.state.particle_id,
                                self.state.mass, self.state.radius, self.time, self._event_buffer)
             if k:
-                self.events.append(self._event_buffer[:k].copy())
+                self._emit(self._event_buffer[:k])
             if k < self._event_buffer.shape[0]:
                 return
 

@@ -1,0 +1,245 @@
+"""Collect spectra and mixing measures from a running Simulation, without keeping its events in memory.
+
+:class:`SpectraRecorder` subscribes to the simulation's collision events and bins them as they
+arrive (:class:`~millsim.spectra.spectra.SpectraAccumulator`); at ``samples_per_batch`` samples per
+batch it records the charge hold-up, the mixing measures and the wall work; optionally it streams
+every collision record and charge snapshot to an HDF5 file (:mod:`millsim.spectra.store`) from which
+:func:`~millsim.spectra.store.spectra_from_store` recomputes everything with other classes or bins.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from millsim._validation import InputError
+from millsim.spectra.classes import COLLISION_ENERGY_BINS, SPECIFIC_ENERGY_BINS, SizeClasses
+from millsim.spectra.mixing import radial_distribution, section_rsd, unsuccessful_collisions
+from millsim.spectra.records import make_records
+from millsim.spectra.spectra import KINDS, SpectraAccumulator
+
+
+def work_on_charge(sim):
+    """Work the walls have done on the particles so far, J (minus the walls' own torque . Omega work)."""
+    return -float(sim.wall_work.sum())
+
+
+def default_size_classes(diameters):
+    """The sqrt(2) series anchored at 1 mm that spans ``diameters`` (m)."""
+    d = np.asarray(diameters, float)
+    lo = math.floor(math.log(d.min() / 1e-3, math.sqrt(2.0)) + 1e-9)
+    hi = math.floor(math.log(d.max() / 1e-3, math.sqrt(2.0)) + 1e-9) + 1
+    return SizeClasses(tuple(1e-3 * math.sqrt(2.0) ** np.arange(lo, hi + 1)))
+
+
+class MixingSampler:
+    """Per batch: section RSD of each kind (seed 003 eq. 1) and the radial distribution of each size class."""
+
+    def __init__(self, mill_radius, size_classes, axis_origin=(0.0, 0.0), n_cells=20, n_bands=20):
+        if not mill_radius > 0:
+            raise InputError(f"mill_radius = {mill_radius!r} is invalid: it must be > 0 (m)")
+        self.mill_radius = float(mill_radius)
+        self.size_classes = size_classes
+        self.axis_origin = np.asarray(axis_origin, float)
+        self.n_cells = int(n_cells)
+        self.n_bands = int(n_bands)
+        self.batches = []
+        self._open()
+
+    def _open(self):
+        self._rsd = [[] for _ in KINDS]
+        self._radial = np.zeros((len(KINDS), self.size_classes.n, self.n_bands))
+        self._n = 0
+
+    def sample(self, position, diameter, kind):
+        x = position[:, 0] - self.axis_origin[0]
+        y = position[:, 1] - self.axis_origin[1]
+        k = self.size_classes.index(diameter, "a particle in the mill")
+        for kk in range(len(KINDS)):
+            sel = kind == kk
+            if np.count_nonzero(sel) >= 2:
+                self._rsd[kk].append(section_rsd(x[sel], y[sel], self.mill_radius, self.n_cells))
+                frac, _ = radial_distribution(x[sel], y[sel], self.mill_radius, k[sel], self.size_classes.n,
+                                              self.n_bands)
+                self._radial[kk] += np.nan_to_num(frac)
+        self._n += 1
+
+    def close_batch(self):
+        rsd = np.array([np.nanmean(r) if r else np.nan for r in self._rsd])
+        self.batches.append(dict(rsd=rsd, radial=self._radial / max(self._n, 1)))
+        self._open()
+
+    def to_dataset_vars(self):
+        rsd = np.stack([b["radial"] for b in self.batches]).mean(axis=0)
+        return dict(
+            section_rsd=(("batch", "kind"), np.stack([b["rsd"] for b in self.batches]),
+                         dict(long_name="relative standard deviation of counts over the section grid (seed 003 eq. 1)")),
+            radial_fraction=(("kind", "size_class", "radial_band"), rsd,
+                             dict(long_name="fraction of the class's particles in each band of r/R")),
+        ), dict(radial_band=(np.arange(self.n_bands) + 0.5) / self.n_bands)
+
+
+class SpectraRecorder:
+    """Bins a simulation's collisions into spectra from now on, one batch per ``batch_duration`` (s).
+
+    Make it after the warm-up (steady state), run a whole number of batches (revolutions), then call
+    :meth:`finish` for the spectra Dataset. ``wall_roles`` says which walls are liner (shell,
+    lifters) and which are end walls; ``energy_split`` is "stiffness" (moduli of the materials, or
+    ``split_moduli`` {material: (Y Pa, nu)} to use real moduli where the DEM softened them) or "mass".
+    ``store`` is a path for an HDF5 file of every record and snapshot (written atomically at finish).
+    ``mill_radius`` turns on the mixing measures; ``capture_check_every`` (s) turns on the count of
+    unsuccessful ball-ball collisions (see :func:`~millsim.spectra.mixing.unsuccessful_collisions`).
+    """
+
+    def __init__(self, sim, batch_duration, *, size_classes=None, wall_roles=None, energy_split="stiffness",
+                 split_moduli=None, collision_bins=COLLISION_ENERGY_BINS, specific_bins=SPECIFIC_ENERGY_BINS,
+                 samples_per_batch=10, n_components=None, store=None, mill_radius=None, axis_origin=(0.0, 0.0),
+                 capture_check_every=None, gap_fraction=0.5, attrs=None):
+        if not batch_duration > 0:
+            raise InputError(f"batch_duration = {batch_duration!r} is invalid: it must be > 0 (s)")
+        if int(samples_per_batch) != samples_per_batch or samples_per_batch < 1:
+            raise InputError(f"samples_per_batch = {samples_per_batch!r} is invalid: it must be a whole number >= 1")
+        if len(sim.state) == 0:
+            raise InputError("the simulation has no particles: add the charge before starting the recorder")
+        sim.run(steps=0)  # set up the engine (time step, walls) if it is not yet
+        self.sim = sim
+        st = sim.state
+        self.size_classes = size_classes or default_size_classes(2.0 * st.radius)
+        self.size_classes.index(2.0 * st.radius, "a particle in the mill")
+        n_walls = len(sim.walls)
+        wall_roles = list(wall_roles) if wall_roles is not None else ["liner"] * n_walls
+        if len(wall_roles) != n_walls:
+            raise InputError(f"wall_roles has {len(wall_roles)} entries; the simulation has {n_walls} walls")
+        names = list(sim.materials.materials)
+        youngs = np.array([sim.materials.materials[m].youngs_modulus for m in names])
+        poisson = np.array([sim.materials.materials[m].poisson_ratio for m in names])
+        for name, (y, nu) in (split_moduli or {}).items():
+            k = sim.materials.index(name)
+            youngs[k], poisson[k] = y, nu
+        self.n_components = int(n_components or (int(st.component.max()) + 1))
+        self.accumulator = SpectraAccumulator(self.size_classes, self.n_components, energy_split, youngs, poisson,
+                                              collision_bins, specific_bins, wall_roles)
+        self.mixing = MixingSampler(mill_radius, self.size_classes, axis_origin) if mill_radius else None
+        self.batch_duration = float(batch_duration)
+        self.samples_per_batch = int(samples_per_batch)
+        self.gap_fraction = float(gap_fraction)
+        self.attrs = dict(attrs or {})
+        self._wall_materials = np.array([sim.materials.index(w.material) for w in sim.walls], np.int64)
+        self._pending_ball_ball = []
+        self._unsuccessful = []  # per batch: (ball-ball collisions checked, unsuccessful)
+        self._bb = [0, 0]
+        self._store = None
+        if store is not None:
+            from millsim.spectra.store import SpectraStore
+
+            self._store = SpectraStore(store, sim, self.batch_duration, self.samples_per_batch, names, youngs,
+                                       poisson, wall_roles, self._wall_materials, self.attrs)
+        self.accumulator.open_batch()
+        self._n_in_batch = 0
+        self._batch_start = self._mark()
+        self._t_start = float(sim.time)
+        self._start_step = sim.step
+        self._finished = False
+        self._listener = sim.events.subscribe(self._on_events)
+        self._logger = sim.attach(self._on_sample, every=self.batch_duration / self.samples_per_batch)
+        self._capture_logger = None
+        if capture_check_every is not None:
+            if not capture_check_every > 0:
+                raise InputError(f"capture_check_every = {capture_check_every!r} is invalid: it must be > 0 (s)")
+            self._capture_logger = sim.attach(self._check_captures, every=capture_check_every)
+
+    def _mark(self):
+        sim = self.sim
+        return (sim.time, work_on_charge(sim), sim.kinetic_energy() + sim.potential_energy())
+
+    def _on_events(self, rows):
+        rec = make_records(rows, self.sim.state, self._wall_materials)
+        self.accumulator.add(rec)
+        if self._store is not None:
+            self._store.add_records(rec)
+        if self._capture_logger is not None:
+            bb = (rec["kind_i"] == 0) & (rec["kind_j"] == 0)
+            if np.any(bb):
+                self._pending_ball_ball.append(rec[bb][["i", "j"]])
+
+    def _check_captures(self, sim):
+        if not self._pending_ball_ball:
+            return
+        ids = np.concatenate(self._pending_ball_ball)
+        self._pending_ball_ball = []
+        st = sim.state
+        lookup = np.full(int(st.particle_id.max()) + 1, -1, np.int64)
+        lookup[st.particle_id] = np.arange(len(st))
+        i = lookup[ids["i"].astype(np.int64)]
+        j = lookup[ids["j"].astype(np.int64)]
+        rocks = st.kind == 1
+        unsuccessful = unsuccessful_collisions(np.c_[st.position[i], st.radius[i]], np.c_[st.position[j], st.radius[j]],
+                                               st.position[rocks], st.radius[rocks], self.gap_fraction, sim.periodic_z)
+        self._bb[0] += unsuccessful.size
+        self._bb[1] += int(unsuccessful.sum())
+
+    def _on_sample(self, sim):
+        if self._finished:
+            return
+        st = sim.state
+        self.accumulator.add_holdup(2.0 * st.radius, st.mass, st.kind, st.component)
+        if self.mixing is not None:
+            self.mixing.sample(st.position, 2.0 * st.radius, st.kind)
+        if self._store is not None:
+            self._store.add_sample(sim)
+        self._n_in_batch += 1
+        if self._n_in_batch == self.samples_per_batch:
+            if self._capture_logger is not None:
+                self._check_captures(sim)
+            end = self._mark()
+            t0, w0, e0 = self._batch_start
+            self.accumulator.close_batch(end[0] - t0, end[1] - w0, end[2] - e0)
+            if self.mixing is not None:
+                self.mixing.close_batch()
+            self._unsuccessful.append(tuple(self._bb))
+            self._bb = [0, 0]
+            self.accumulator.open_batch()
+            self._batch_start = end
+            self._n_in_batch = 0
+
+    def steps_for_batches(self, n_batches):
+        """Steps to run from now until ``n_batches`` whole batches have closed in all."""
+        interval = max(1, int(round(self.batch_duration / self.samples_per_batch / self.sim.time_step)))
+        target = self._start_step + n_batches * self.samples_per_batch * interval
+        return max(0, target - self.sim.step)
+
+    @property
+    def n_batches(self):
+        return len(self.accumulator.batches)
+
+    def finish(self):
+        """Stop recording; returns the spectra of the whole batches as an xarray Dataset.
+
+        A batch still open (part of a revolution) is dropped: spectra use whole batches only.
+        """
+        import millsim
+
+        self._finished = True
+        self.sim.detach(self._logger)
+        if self._capture_logger is not None:
+            self.sim.detach(self._capture_logger)
+        self.sim.events.unsubscribe(self._listener)
+        attrs = dict(millsim_version=millsim.__version__, batch_duration_s=self.batch_duration,
+                     samples_per_batch=self.samples_per_batch, time_step_s=self.sim.time_step,
+                     started_at_s=self._t_start, **self.attrs)
+        ds = self.accumulator.result(attrs)
+        if self.mixing is not None:
+            data, coords = self.mixing.to_dataset_vars()
+            ds = ds.assign_coords(coords).assign(data)
+        if self._capture_logger is not None:
+            checked = np.array([u[0] for u in self._unsuccessful], float)
+            bad = np.array([u[1] for u in self._unsuccessful], float)
+            with np.errstate(invalid="ignore"):
+                share = bad / checked
+            ds["unsuccessful_share"] = (("batch",), share, dict(long_name="share of ball-ball collisions with no rock "
+                                                                "caught between the balls"))
+            ds.attrs["unsuccessful_share"] = float(bad.sum() / checked.sum()) if checked.sum() else float("nan")
+        if self._store is not None:
+            self._store.close()
+        return ds

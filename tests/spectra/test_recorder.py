@@ -1,0 +1,108 @@
+"""Spectra from a running mill: the energy balance against the liner's net power, repeatability, the store."""
+
+import math
+
+import numpy as np
+import pytest
+
+from millsim._validation import InputError
+from millsim.dem import Materials, Simulation
+from millsim.mill import DrumSlice
+from millsim.spectra import SpectraRecorder, spectra_from_store
+
+CASE = dict(diameter=0.2, length=0.04, n_lifters=8, lifter_height=0.01, lifter_width=0.01, ball_diameter=0.01)
+
+
+def _mill(warmup=1.0):
+    case = DrumSlice(**CASE)
+    sim = case.build()
+    sim.run(0.2)
+    case.start_rotation(sim)
+    sim.run(warmup)
+    return case, sim, 2 * math.pi / case.angular_speed
+
+
+@pytest.fixture(scope="module")
+def steady_mill(tmp_path_factory):
+    """432 balls in a 200 mm lifted drum at 75 % of critical, two revolutions recorded after 1 s."""
+    case, sim, period = _mill()
+    store = tmp_path_factory.mktemp("spectra") / "events.h5"
+    rec = SpectraRecorder(sim, period, mill_radius=case.diameter / 2, store=store, samples_per_batch=8)
+    sim.run(2 * period + 0.05)
+    return rec.finish(), store, sim
+
+
+def test_dissipation_of_all_classes_equals_the_net_power(steady_mill):
+    ds, _, _ = steady_mill
+    assert ds.attrs["n_batches"] == 2
+    # the energy the liner puts in is dissipated in the collisions: within 3 % at steady state
+    assert ds.attrs["energy_balance"] == pytest.approx(1.0, abs=0.03)
+    # with the change of the charge's mechanical energy in the window, closer
+    mech = float(ds.mechanical_energy_change_j.sum())
+    work = float((ds.net_power_w * ds.batch_duration_s).sum())
+    dissipated = float((ds.dissipation_w * ds.batch_duration_s).sum())
+    assert (dissipated + mech) / work == pytest.approx(1.0, abs=0.03)
+    assert ds.attrs["net_power_w"] > 0
+
+
+def test_a_ball_mill_has_ball_ball_and_ball_liner_collisions_only(steady_mill):
+    ds, _, _ = steady_mill
+    f = ds.collision_frequency
+    assert f.sel(contact_class="ball-ball") > 0 and f.sel(contact_class="ball-liner") > 0
+    for c in ("ball-rock", "rock-rock", "rock-liner", "ball-end", "rock-end"):
+        assert f.sel(contact_class=c) == 0
+    # the cumulative frequency at the lowest edge cannot exceed the collision frequency
+    low = ds.cumulative_frequency.sel(measure="total").isel(energy_j=0)
+    assert np.all(low.values <= f.values + 1e-12)
+    # E80 > E50 where both are resolved
+    p = ds.energy_percentile_j.sel(contact_class="ball-ball", measure="total")
+    assert float(p.sel(quantile=0.8)) > float(p.sel(quantile=0.5)) > 0
+
+
+def test_the_store_gives_the_same_spectra(steady_mill):
+    ds, store, _ = steady_mill
+    again = spectra_from_store(store, mill_radius=CASE["diameter"] / 2)
+    for name in ("cumulative_frequency", "collision_count", "specific_cumulative_frequency", "holdup_kg", "section_rsd"):
+        np.testing.assert_array_equal(again[name].values, ds[name].values)
+    # energy sums are grouped in other blocks (per sample, not per engine flush): equal to round-off
+    for name in ("dissipation_rate", "specific_power_cumulative", "net_power_w"):
+        np.testing.assert_allclose(again[name].values, ds[name].values, rtol=1e-12, atol=1e-18)
+    assert again.attrs["energy_balance"] == pytest.approx(ds.attrs["energy_balance"], rel=1e-12)
+
+
+def test_same_case_same_seed_same_spectra():
+    results = []
+    for _ in range(2):
+        case, sim, period = _mill(warmup=0.2)
+        rec = SpectraRecorder(sim, 0.1, samples_per_batch=2)
+        sim.run(0.2)
+        results.append(rec.finish())
+    a, b = results
+    assert a.attrs["n_batches"] == 2
+    for name in ("cumulative_frequency", "dissipation_rate", "specific_cumulative_frequency", "net_power_w"):
+        np.testing.assert_array_equal(a[name].values, b[name].values)
+
+
+def test_no_whole_batch_is_an_error():
+    case, sim, period = _mill(warmup=0.0)
+    rec = SpectraRecorder(sim, 1.0)
+    sim.run(0.05)
+    with pytest.raises(InputError, match="no whole batch"):
+        rec.finish()
+
+
+def test_recorder_bad_input():
+    mats = Materials().add("steel", 7800.0, 1e8, 0.3)
+    mats.set_pair("steel", "steel", 0.6, 0.3)
+    with pytest.raises(InputError, match="no particles"):
+        SpectraRecorder(Simulation(mats), 1.0)
+    case, sim, _ = _mill(warmup=0.0)
+    with pytest.raises(InputError, match="batch_duration"):
+        SpectraRecorder(sim, 0.0)
+    with pytest.raises(InputError, match="wall_roles"):
+        SpectraRecorder(sim, 1.0, wall_roles=["liner", "end"])
+
+
+def test_a_missing_store_says_how_to_record_events(tmp_path):
+    with pytest.raises(InputError, match="--record-events"):
+        spectra_from_store(tmp_path / "events.h5")
