@@ -106,3 +106,49 @@ def test_recorder_bad_input():
 def test_a_missing_store_says_how_to_record_events(tmp_path):
     with pytest.raises(InputError, match="--record-events"):
         spectra_from_store(tmp_path / "events.h5")
+
+
+@pytest.fixture(scope="module")
+def ball_and_rock_mill():
+    """288 balls of 10 mm and 144 rocks of 6 mm in the same drum: every contact class but the end walls."""
+    from millsim.dem import ContactModel
+    from millsim.geometry import lifter_liner_mesh
+
+    case = DrumSlice(**CASE)
+    sites = case.initial_positions()
+    rock = np.arange(len(sites)) % 3 == 0
+    mats = Materials().add("steel", 7800.0, 1e8, 0.3).add("ore", 2700.0, 1e8, 0.25).add("liner", 7800.0, 1e8, 0.3)
+    for a, b, mu in (("steel", "steel", 0.35), ("steel", "ore", 0.5), ("ore", "ore", 0.5), ("steel", "liner", 0.5),
+                     ("ore", "liner", 0.5)):
+        mats.set_pair(a, b, 0.6, mu, 0.05)
+    sim = Simulation(mats, ContactModel("hertz", rolling="epsd2"), gravity=(0, -9.81, 0), periodic_z=(0, CASE["length"]))
+    sim.add_wall(lifter_liner_mesh(CASE["diameter"], CASE["length"], CASE["n_lifters"], CASE["lifter_height"],
+                                   CASE["lifter_width"], "liner"))
+    sim.add_particles(sites[~rock], 0.005, "steel", kind="ball")
+    sim.add_particles(sites[rock], 0.003, "ore", kind="rock")
+    sim.run(0.2)
+    case.start_rotation(sim)
+    sim.run(0.6)
+    rec = SpectraRecorder(sim, 0.25, mill_radius=CASE["diameter"] / 2, capture_check_every=0.002,
+                          split_moduli={"steel": (200e9, 0.3), "ore": (70e9, 0.25), "liner": (200e9, 0.3)})
+    sim.run(steps=rec.steps_for_batches(2))
+    return rec.finish()
+
+
+def test_rock_classes_and_specific_power(ball_and_rock_mill):
+    ds = ball_and_rock_mill
+    f = ds.collision_frequency
+    for c in ("ball-ball", "ball-rock", "rock-rock", "ball-liner", "rock-liner"):
+        assert f.sel(contact_class=c) > 0, c
+    assert f.sel(contact_class="ball-end") == 0 and f.sel(contact_class="rock-end") == 0
+    # the 6 mm rocks sit in the 5.66-8 mm class; W_s there is finite and falls with specific energy
+    ws = ds.specific_power_cumulative.sel(kind="rock", component=0, measure="total")
+    held = ds.holdup_kg.sel(kind="rock", component=0)
+    k = int(np.argmax(held.values))
+    assert ds.size_class.values[k] == "5.66-8 mm"
+    assert held.values[k] == pytest.approx(144 * 2700 * 4 / 3 * math.pi * 0.003**3, rel=1e-12)
+    curve = ws.isel(size_class=k).values
+    assert np.all(np.isfinite(curve)) and curve[0] > 0 and np.all(np.diff(curve) <= 1e-15)
+    assert 0.0 < ds.attrs["unsuccessful_share"] < 1.0
+    assert np.all(np.isfinite(ds.section_rsd.values))
+    assert ds.attrs["energy_balance"] == pytest.approx(1.0, abs=0.05)
