@@ -22,6 +22,7 @@ def plot_cumulative_spectra(runs, path, measure="total", contact_class=None, spe
     """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    y_min, e_span = np.inf, [np.inf, 0.0]
     for label, ds in runs.items():
         cf = ds.cumulative_frequency.sel(measure=measure)
         se = ds.cumulative_frequency_stderr.sel(measure=measure)
@@ -32,10 +33,17 @@ def plot_cumulative_spectra(runs, path, measure="total", contact_class=None, spe
         e = ds.energy_j.values
         keep = y.values > 0
         line, = ax.loglog(e[keep], y.values[keep], label=label)
+        if np.any(keep):
+            y_min = min(y_min, y.values[keep].min())
+            e_span = [min(e_span[0], e[keep][0]), max(e_span[1], e[keep][-1])]
         if np.any(np.isfinite(s.values[keep])):
-            lo = np.clip(y.values - 1.96 * s.values, 1e-12, None)
+            # a band never below a tenth of the line, so that a thin tail does not stretch the axis
+            lo = np.maximum(y.values - 1.96 * s.values, 0.1 * y.values)
             ax.fill_between(e[keep], lo[keep], (y.values + 1.96 * s.values)[keep], color=line.get_color(), alpha=0.2,
                             lw=0)
+    if np.isfinite(y_min):
+        ax.set_ylim(bottom=0.1 * y_min)
+        ax.set_xlim(e_span[0] / 2, e_span[1] * 2)
     what = "all classes" if contact_class is None else contact_class
     ax.set(xlabel=f"{measure} energy per collision E (J)", ylabel="collisions per second with energy >= E",
            title=f"collision energy spectra ({what})")
