@@ -29,7 +29,8 @@ from millsim.geometry import lifter_liner_mesh
 from millsim.mill import DrumSlice
 
 G = 9.81
-args_wall_rolling = ["absolute"]
+# contact options for like-with-like runs, set from the command line (see main)
+OPTIONS = dict(wall_rolling="relative", tangential_cap="liggghts")
 CASES = {
     "S": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.015),
     "M": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.010),
@@ -137,11 +138,10 @@ def build(case, scale=1):
         omega = 0.75 * math.sqrt(2 * G / spec["diameter"])
     else:
         omega = 0.75 * math.sqrt(2 * G / (spec["diameter"] - spec["d"]))
-    # like-with-like: LIGGGHTS' closed-form Hertz damping, its EPSD2 rolling model and its rolling
-    # resistance on the particle's absolute spin at the (rotating) mesh liner
-    # and, as LIGGGHTS' hertz model by default (limitForce off), attractive normal force at the end of a contact
-    contact = ContactModel("hertz", rolling="epsd2", damping="liggghts", wall_rolling=args_wall_rolling[0],
-                           limit_force=False)
+    # like-with-like: LIGGGHTS' closed-form Hertz damping, its EPSD2 rolling model, its Coulomb cap on
+    # the tangential spring alone and, as its hertz model by default (limitForce off), attractive
+    # normal force at the end of a contact
+    contact = ContactModel("hertz", rolling="epsd2", damping="liggghts", limit_force=False, **OPTIONS)
     sim = Simulation(mats, contact, gravity=(0, -G, 0),
                      periodic_z=(0.0, length), time_step_fraction=0.2)
     liner = lifter_liner_mesh(spec["diameter"], length, spec["n_lifters"], spec["lifter"], spec["lifter"], "liner",
@@ -176,7 +176,7 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
     steps = sim.step - steps0
     torque = (sim.wall_angular_impulse[0, 2] - imp0) / (steps * sim.time_step)
     n = len(sim.state)
-    return dict(code="millsim", case=case, wall_rolling=args_wall_rolling[0], n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
+    return dict(code="millsim", case=case, **OPTIONS, n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
                 particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
                 bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
                 threads=sim._n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
@@ -211,10 +211,13 @@ def main(argv=None):
     ap.add_argument("--spin", type=float, default=2.0, help="spin-up before the timed window (s)")
     ap.add_argument("--settle", type=float, default=0.3, help="settling at rest (s)")
     ap.add_argument("--liggghts", action="store_true", help="also run LIGGGHTS 3.8 on the same case")
-    ap.add_argument("--wall-rolling", choices=["absolute", "relative"], default="absolute",
-                    help="rolling resistance at the liner on the absolute spin (as LIGGGHTS) or relative to it")
+    ap.add_argument("--wall-rolling", choices=["absolute", "relative"], default=OPTIONS["wall_rolling"],
+                    help="rolling resistance at the liner on the particle's absolute spin or on its spin relative "
+                         "to the liner")
+    ap.add_argument("--tangential-cap", choices=["coulomb", "liggghts"], default=OPTIONS["tangential_cap"],
+                    help="Coulomb cap on spring plus dashpot (millsim's default) or on the spring alone (LIGGGHTS)")
     args = ap.parse_args(argv)
-    args_wall_rolling[0] = args.wall_rolling
+    OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap)
     result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure)
     if args.liggghts:
         if args.case == "SAG" or args.scale != 1:

@@ -197,7 +197,8 @@ def spectra(
     collision frequency and E80 side by side (seed 000 Figures 5 and 6).
     """
     from millsim._validation import InputError
-    from millsim.plots.spectra import plot_class_spectra, plot_cumulative_spectra, plot_run_comparison
+    from millsim.plots.spectra import plot_class_spectra, plot_cumulative_spectra, plot_run_comparison, \
+        plot_specific_power
     from millsim.spectra import SizeClasses, spectra_from_store, spectra_summary, write_spectra_netcdf, \
         write_spectra_summary
 
@@ -225,6 +226,8 @@ def spectra(
         write_spectra_netcdf(ds, folder / "spectra.nc")
         write_spectra_summary(ds, folder / "spectra_summary.json")
         plot_class_spectra(ds, folder / "energy_spectra.png")
+        if float(ds.holdup_kg.sel(kind="rock").sum()) > 0:
+            plot_specific_power(ds, folder / "specific_power.png")
         runs[folder.name or str(folder)] = ds
         head = spectra_summary(ds)
         console.print(f"{folder}: {head['n_batches']} batches, net power {head['net_power_w']:.2f} W, "

@@ -19,5 +19,6 @@ def steel_materials():
 
 def make_sim(mats, normal="hertz", rolling="none", gravity=(0, 0, 0), **kw):
     contact_kw = {k: kw.pop(k) for k in list(kw) if k in ("limit_force", "damping", "characteristic_velocity",
+                                                             "tangential_cap", "wall_rolling",
                                                              "tangential_stiffness_ratio")}
     return Simulation(mats, ContactModel(normal, rolling=rolling, **contact_kw), gravity=gravity, **kw)

@@ -87,6 +87,22 @@ def test_oblique_impact_in_gross_sliding_follows_the_analytic_rebound(psi):
     assert math.atan2(v[0], v[2]) == pytest.approx(math.atan2(vt - mu * (1 + e) * vn, e * vn), rel=0.05)
 
 
+def test_liggghts_tangential_cap_slides_the_same_and_sticks_harder():
+    # in gross sliding both caps hold |F_t| = mu F_n once the spring has reached the limit
+    mu, e, vn = 0.3, 0.6, 1.0
+    results = {}
+    for cap in ("coulomb", "liggghts"):
+        vt = 6.0 * mu * (1 + e) * vn
+        sim = make_sim(steel(e=e, mu=mu, youngs=1e9), "hertz", time_step_fraction=0.05, tangential_cap=cap)
+        sim.add_wall(Plane((0, 0, 0), (0, 0, 1), "wall"))
+        sim.add_particles([[0, 0, R + 1e-5]], R, "steel", velocities=[[vt, 0, -vn]])
+        sim.run(0.005)
+        results[cap] = (sim.state.velocity[0, 0], sim.events["e_tangential"][0])
+    assert results["liggghts"][0] == pytest.approx(vt - mu * (1 + e) * vn, rel=0.05)
+    # LIGGGHTS adds the dashpot below the spring's limit, so it can only take more tangential energy
+    assert results["liggghts"][1] >= results["coulomb"][1] * (1 - 1e-9)
+
+
 def test_locked_sphere_is_carried_up_a_drum_to_the_friction_angle():
     mu = 0.4
     mats = steel(e=0.3, mu=mu, youngs=1e9)

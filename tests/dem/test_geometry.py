@@ -205,6 +205,17 @@ def test_bad_simulation_options_name_the_field(kwargs, field):
         make_sim(steel(), "hertz", **kwargs)
 
 
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(tangential_cap="spring"), "tangential_cap"), (dict(wall_rolling="lab"), "wall_rolling"),
+    (dict(damping="rocky"), "damping"),
+])
+def test_bad_contact_model_options_name_the_field(kwargs, field):
+    from millsim.dem import ContactModel
+
+    with pytest.raises(InputError, match=field):
+        ContactModel("hertz", **kwargs)
+
+
 def test_bad_particles_and_materials_name_the_field():
     from millsim.dem import Materials
 

@@ -152,3 +152,13 @@ def test_rock_classes_and_specific_power(ball_and_rock_mill):
     assert 0.0 < ds.attrs["unsuccessful_share"] < 1.0
     assert np.all(np.isfinite(ds.section_rsd.values))
     assert ds.attrs["energy_balance"] == pytest.approx(1.0, abs=0.05)
+
+
+def test_figures_of_a_ball_and_rock_mill(ball_and_rock_mill, tmp_path):
+    from millsim.plots.spectra import plot_class_spectra, plot_run_comparison, plot_specific_power
+
+    plot_specific_power(ball_and_rock_mill, tmp_path / "ws.png")
+    plot_class_spectra(ball_and_rock_mill, tmp_path / "classes.png")
+    plot_run_comparison({"a": ball_and_rock_mill, "b": ball_and_rock_mill}, tmp_path / "runs.png")
+    for name in ("ws.png", "classes.png", "runs.png"):
+        assert (tmp_path / name).stat().st_size > 5000

@@ -64,7 +64,8 @@ P_KT_RATIO = 3
 P_V_CHAR = 4
 P_ETA_ROLL = 5
 P_WALL_ROLL_ABSOLUTE = 6  # 1: rolling resistance at walls acts on the particle's absolute spin (LIGGGHTS)
-N_MODEL_PARAMS = 7
+P_TANGENTIAL_CAP = 7  # 0: Coulomb cap on spring + dashpot (LAMMPS); 1: on the spring alone (LIGGGHTS)
+N_MODEL_PARAMS = 8
 
 
 @njit(cache=True, inline="always")
@@ -122,22 +123,44 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
     sx -= sn * nx
     sy -= sn * ny
     sz -= sn * nz
-    # spring plus dashpot, and the Coulomb limit on their sum (LIGGGHTS caps the spring alone and
-    # adds the dashpot below the limit, which lets a fast first touch exceed mu F_n)
-    ftx = -k_t * sx - c_t * vtx
-    fty = -k_t * sy - c_t * vty
-    ftz = -k_t * sz - c_t * vtz
-    ft_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    # Coulomb limit |F_t| <= mu |F_n|. Default: the cap acts on spring plus dashpot and a sliding
+    # spring holds the whole capped force (LAMMPS instead leaves the spring the capped force less the
+    # dashpot part, which turns the spring against the sliding when the dashpot alone exceeds the
+    # cap early in an impact: gross-sliding impacts then lose 10 % of their tangential impulse).
+    # LIGGGHTS 3.8 (tangential_model_history.h) caps the spring alone and adds the dashpot only
+    # while sticking, which lets F_t exceed mu F_n.
     ft_max = mu * abs_fn
-    if ft_mag > ft_max:
-        ratio = ft_max / ft_mag
-        ftx *= ratio
-        fty *= ratio
-        ftz *= ratio
-        # sliding: the spring holds the limiting force
-        sx = -ftx / k_t
-        sy = -fty / k_t
-        sz = -ftz / k_t
+    if model[P_TANGENTIAL_CAP] > 0.0:
+        ftx = -k_t * sx
+        fty = -k_t * sy
+        ftz = -k_t * sz
+        fs_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+        if fs_mag > ft_max:
+            ratio = ft_max / fs_mag
+            ftx *= ratio
+            fty *= ratio
+            ftz *= ratio
+            sx = -ftx / k_t
+            sy = -fty / k_t
+            sz = -ftz / k_t
+        else:
+            ftx -= c_t * vtx
+            fty -= c_t * vty
+            ftz -= c_t * vtz
+    else:
+        ftx = -k_t * sx - c_t * vtx
+        fty = -k_t * sy - c_t * vty
+        ftz = -k_t * sz - c_t * vtz
+        ft_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+        if ft_mag > ft_max:
+            ratio = ft_max / ft_mag
+            ftx *= ratio
+            fty *= ratio
+            ftz *= ratio
+            # sliding: the spring holds the limiting force
+            sx = -ftx / k_t
+            sy = -fty / k_t
+            sz = -ftz / k_t
     hist[row, H_SHEAR] = sx
     hist[row, H_SHEAR + 1] = sy
     hist[row, H_SHEAR + 2] = sz

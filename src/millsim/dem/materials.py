@@ -27,6 +27,7 @@ from millsim.dem.contact import (
     P_NORMAL_MODEL,
     P_ROLLING_MODEL,
     P_V_CHAR,
+    P_TANGENTIAL_CAP,
     P_WALL_ROLL_ABSOLUTE,
 )
 
@@ -86,7 +87,9 @@ class ContactModel:
     at e = 0.6), for like-with-like comparisons. wall_rolling: "relative" resists the spin relative to
     the wall (omega_i - Omega_wall, frame independent); "absolute" resists the particle's own spin, as
     LIGGGHTS 3.8 does at mesh walls (surface_model_default.h), which brakes a particle carried round
-    with a rotating liner.
+    with a rotating liner. tangential_cap: "coulomb" caps spring plus dashpot at mu F_n (a sliding
+    spring holds the capped force); "liggghts" caps the spring alone and adds the dashpot only while
+    the contact sticks, as LIGGGHTS 3.8 does (F_t may then exceed mu F_n).
     """
 
     normal: str = "hertz"
@@ -97,8 +100,12 @@ class ContactModel:
     limit_force: bool = True
     damping: str = "exact"
     wall_rolling: str = "relative"
+    tangential_cap: str = "coulomb"
 
     def __post_init__(self):
+        if self.tangential_cap not in ("coulomb", "liggghts"):
+            raise InputError(f"tangential_cap = {self.tangential_cap!r} is invalid: choose 'coulomb' (|F_t| <= mu F_n, "
+                             "spring plus dashpot) or 'liggghts' (the spring alone is capped)")
         if self.wall_rolling not in ("relative", "absolute"):
             raise InputError(f"wall_rolling = {self.wall_rolling!r} is invalid: choose 'relative' (rolling resistance "
                              "on the spin relative to the wall) or 'absolute' (on the particle's own spin, as LIGGGHTS)")
@@ -125,6 +132,7 @@ class ContactModel:
         p[P_V_CHAR] = self.characteristic_velocity
         p[P_ETA_ROLL] = self.rolling_damping
         p[P_WALL_ROLL_ABSOLUTE] = 1.0 if self.wall_rolling == "absolute" else 0.0
+        p[P_TANGENTIAL_CAP] = 1.0 if self.tangential_cap == "liggghts" else 0.0
         return p
 
 
