@@ -180,6 +180,7 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
                 particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
                 bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
                 threads=sim._n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
+                wall_contacts_dropped=sim.wall_contact_overflow,
                 setup_s=build_s)
 
 
