@@ -38,6 +38,7 @@ def run(
     seed: int = typer.Option(12345, help="random seed of the starting charge"),
     record_events: bool = typer.Option(False, "--record-events",
                                        help="also stream every collision to events.h5 (for `millsim spectra`)"),
+    vtk_every: float = typer.Option(0.1, help="ParaView frames every this many simulated seconds (0: none)"),
 ):
     """Run the embedded default case, a small lab ball mill slice, and write a results folder.
 
@@ -54,6 +55,12 @@ def run(
     sim = case.build()
     power = PowerLogger()
     sim.attach(power, every=0.02)
+    if vtk_every < 0:
+        raise typer.BadParameter(f"--vtk-every = {vtk_every}: it must be >= 0 (s; 0 writes no frames)")
+    if vtk_every > 0:
+        from millsim.io import VTKFrameWriter
+
+        sim.attach(VTKFrameWriter(output / "vtk"), every=vtk_every)
     console.print(f"[bold]millsim {millsim.__version__}[/]: lab ball mill slice D = {case.diameter * 1000:.0f} mm, "
                   f"L = {case.length * 1000:.0f} mm, {case.n_balls()} balls of {case.ball_diameter * 1000:.0f} mm, "
                   f"{case.speed_fraction_critical:.0%} of critical ({case.angular_speed * 60 / (2 * math.pi):.1f} rpm)")
@@ -65,9 +72,9 @@ def run(
         batch, n_rev = simulated - warmup, 1
         console.print(f"[yellow]note[/]: {batch:.3g} s after the warm-up is less than one revolution "
                       f"({period:.3g} s); the spectra cover that part-revolution only")
+    output.mkdir(parents=True, exist_ok=True)
     case_dict = {k: v for k, v in asdict(case).items() if k != "extra"}
     case_hash = hashlib.sha256(json.dumps(asdict(case), sort_keys=True).encode()).hexdigest()[:16]
-    output.mkdir(parents=True, exist_ok=True)
     t_wall = time.perf_counter()
     settle = 0.2
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),

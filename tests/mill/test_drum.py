@@ -50,6 +50,7 @@ def test_millsim_run_writes_summary_and_figures(tmp_path):
     # dissipation against the liner's work: a part-revolution after a short warm-up, so only roughly
     assert 0.8 < summary["energy_balance"] < 1.2
     assert not (out / "events.h5").exists()  # only with --record-events
+    assert (out / "vtk" / "particles.pvd").exists() and (out / "vtk" / "walls.pvd").exists()
 
 
 def test_millsim_spectra_recomputes_from_recorded_events(tmp_path):
