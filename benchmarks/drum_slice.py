@@ -30,7 +30,7 @@ from millsim.mill import DrumSlice
 
 G = 9.81
 # contact options for like-with-like runs, set from the command line (see main)
-OPTIONS = dict(wall_rolling="relative", tangential_cap="liggghts")
+OPTIONS = dict(wall_rolling="relative", tangential_cap="liggghts", z_jitter=False)
 CASES = {
     "S": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.015),
     "M": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.010),
@@ -44,7 +44,7 @@ def lattice_charge(case, d, length, seed=12345):
     spec = CASES[case]
     return DrumSlice(diameter=spec["diameter"], length=length, n_lifters=spec["n_lifters"],
                      lifter_height=spec["lifter"], lifter_width=spec["lifter"], ball_diameter=d,
-                     seed=seed).initial_positions()
+                     seed=seed).initial_positions(z_jitter=OPTIONS["z_jitter"])
 
 
 def sag_charge(length, seed=12345):
@@ -141,7 +141,8 @@ def build(case, scale=1):
     # like-with-like: LIGGGHTS' closed-form Hertz damping, its EPSD2 rolling model, its Coulomb cap on
     # the tangential spring alone and, as its hertz model by default (limitForce off), attractive
     # normal force at the end of a contact
-    contact = ContactModel("hertz", rolling="epsd2", damping="liggghts", limit_force=False, **OPTIONS)
+    contact = ContactModel("hertz", rolling="epsd2", damping="liggghts", limit_force=False,
+                           wall_rolling=OPTIONS["wall_rolling"], tangential_cap=OPTIONS["tangential_cap"])
     sim = Simulation(mats, contact, gravity=(0, -G, 0),
                      periodic_z=(0.0, length), time_step_fraction=0.2)
     liner = lifter_liner_mesh(spec["diameter"], length, spec["n_lifters"], spec["lifter"], spec["lifter"], "liner",
@@ -217,8 +218,10 @@ def main(argv=None):
                          "to the liner")
     ap.add_argument("--tangential-cap", choices=["coulomb", "liggghts"], default=OPTIONS["tangential_cap"],
                     help="Coulomb cap on spring plus dashpot (millsim's default) or on the spring alone (LIGGGHTS)")
+    ap.add_argument("--z-jitter", action="store_true",
+                    help="jitter the starting lattice along z too (the LIGGGHTS deck keeps rows at equal z)")
     args = ap.parse_args(argv)
-    OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap)
+    OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap, z_jitter=args.z_jitter)
     result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure)
     if args.liggghts:
         if args.case == "SAG" or args.scale != 1:

@@ -1,5 +1,7 @@
 """Neighbour search against brute force; periodic and mesh contacts against their flat equivalents."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -130,6 +132,72 @@ def test_convex_mesh_edge_is_one_contact():
     assert sim.n_contacts() == 1
     f = sim.state.force[0]
     assert f[1] == pytest.approx(f[2], rel=1e-6) and f[1] > 0
+
+
+def faceted_shell(n_sides=96, radius=0.4, length=0.2, n_z=4):
+    """A drum shell of n_sides flat chords and n_z segments along z, normals facing the axis."""
+    ang = 2 * np.pi * np.arange(n_sides) / n_sides
+    zs = np.linspace(0, length, n_z + 1)
+    verts = np.array([[radius * np.cos(a), radius * np.sin(a), z] for z in zs for a in ang])
+    faces = []
+    for k in range(n_z):
+        for i in range(n_sides):
+            a, b = k * n_sides + i, k * n_sides + (i + 1) % n_sides
+            c, d = b + n_sides, a + n_sides
+            faces += [(a, c, b), (a, d, c)]
+    return TriangleMesh(verts, np.array(faces), "wall")
+
+
+def test_flat_and_concave_mesh_edges_are_inactive_convex_ones_active():
+    from millsim.dem.walls import mesh_feature_activity, mesh_with_periodic_images
+    from millsim.geometry import lifter_liner_mesh
+
+    own = faceted_shell().triangles()
+    flags = mesh_feature_activity(mesh_with_periodic_images(own, 0.0, 0.2, margin=0.01))
+    # inside a drum shell every edge is a chord kink (concave), a diagonal or a z seam (flat): none is
+    # a contact of its own; the periodic images give the end edges their neighbours
+    assert flags[:len(own)].sum() == 0
+    liner = lifter_liner_mesh(0.8, 0.2, 12, 0.04, 0.04, "wall", n_z=1).triangles()
+    flags = mesh_feature_activity(liner)
+    v = liner[:, :9].reshape(-1, 3, 3)
+    tip, foot = math.hypot(0.36, 0.02), 0.4
+    n_tip = n_foot = 0
+    for t in range(len(liner)):
+        for e in range(3):
+            a, b = v[t, e], v[t, (e + 1) % 3]
+            if abs(a[2] - b[2]) < 0.1 or np.abs(a[:2] - b[:2]).max() > 1e-12:
+                continue  # only the long edges along z (not the ends, open here, nor the diagonals)
+            ra, rb = math.hypot(*a[:2]), math.hypot(*b[:2])
+            if abs(ra - tip) < 1e-9 and abs(rb - tip) < 1e-9:
+                assert flags[t, e] == 1.0  # a lifter's tip corner: convex
+                n_tip += 1
+            elif abs(ra - foot) < 1e-9 and abs(rb - foot) < 1e-9:
+                assert flags[t, e] == 0.0  # a chord kink or a lifter's foot: concave
+                n_foot += 1
+    assert n_tip >= 2 * 12 and n_foot > 12 * 8
+
+
+@pytest.mark.parametrize("z", [0.05, 0.05 + 2e-7, 0.0, 0.123])
+def test_sphere_on_a_faceted_shell_seam_feels_one_radial_contact(z):
+    # a sphere pressed on the shell near a chord kink, on or beside the seam between two z segments:
+    # the force is the nearest chord's normal force alone, with no axial part (flat and concave edges
+    # would otherwise add contacts of their own: session 2 found they broke case M)
+    from millsim.dem.contact_laws import effective_youngs_modulus
+
+    sim = make_sim(steel(e=0.5, mu=0.0), "hertz", time_step=1e-7, periodic_z=(0.0, 0.2))
+    shell = faceted_shell()
+    sim.add_wall(shell)
+    p = np.array([-0.07745775, -0.38735007, z])
+    sim.add_particles([p], R, "steel")
+    sim.run(steps=1)
+    f = sim.state.force[0]
+    assert sim.n_contacts() == 1
+    assert abs(f[2]) <= 1e-9 * np.linalg.norm(f)
+    tri = shell.triangles()
+    gap = np.einsum("ij,ij->i", p - tri[:, :3], tri[:, 9:12])  # distance to every chord's plane
+    delta = R - gap[gap > 0].min()
+    y_eff = effective_youngs_modulus(1e8, 0.3, 1e8, 0.3)
+    assert np.linalg.norm(f) == pytest.approx(4 / 3 * y_eff * math.sqrt(R * delta) * delta, rel=1e-3)
 
 
 def test_bad_meshes_are_rejected_with_the_reason():

@@ -533,6 +533,13 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
         # a sphere behind a face (centre on the back side) is not in contact with it
         if feat == 0 and dx * q[9] + dy * q[10] + dz * q[11] <= 0.0:
             continue
+        # flat and concave edges and their vertices are never contacts of their own (faces hold them);
+        # a centre right above such an edge (both triangles report it) counts as a face contact
+        if feat > 0 and q[11 + feat] == 0.0:
+            dn = dx * q[9] + dy * q[10] + dz * q[11]
+            if dn <= 0.0 or d2 - dn * dn > (1e-6 * ri) ** 2:
+                continue
+            feat = 0
         if n_near < MAX_CELL_TRIANGLES:
             near_t[n_near] = t
             near_feat[n_near] = feat
@@ -555,16 +562,24 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
             dx, dy, dz = bx - cpx, by - cpy, bz - cpz
             if kind > 0:
                 dup = False
-                for m in range(first, nc):
-                    tm = cand_tri[m]
+                # against every face in contact, including those merged into a deeper facet below:
+                # a merged face still holds its edges, or its neighbours' edges would act twice
+                for k2 in range(n_near):
+                    if near_feat[k2] != 0:
+                        continue
+                    tm = near_t[k2]
                     if _point_on_triangle(mesh_tri, tm, cpx, cpy, cpz, tol):
-                        dup = True  # a shared edge or vertex of a triangle already in contact
+                        dup = True  # a shared edge or vertex of a face in contact
                         break
-                    if cand_feat[m] == 0:
-                        qm = mesh_tri[tm]
-                        off = (cpx - qm[0]) * qm[9] + (cpy - qm[1]) * qm[10] + (cpz - qm[2]) * qm[11]
-                        if abs(off) < tol:
-                            dup = True  # an edge or vertex in the plane of a face in contact: same flat surface
+                    qm = mesh_tri[tm]
+                    off = (cpx - qm[0]) * qm[9] + (cpy - qm[1]) * qm[10] + (cpz - qm[2]) * qm[11]
+                    if abs(off) < tol:
+                        dup = True  # an edge or vertex in the plane of a face in contact: same flat surface
+                        break
+                if not dup:
+                    for m in range(first, nc):
+                        if cand_feat[m] != 0 and _point_on_triangle(mesh_tri, cand_tri[m], cpx, cpy, cpz, tol):
+                            dup = True  # a shared edge or vertex of an edge or vertex already in contact
                             break
                 if dup:
                     continue

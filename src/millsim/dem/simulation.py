@@ -28,7 +28,8 @@ from millsim.dem.materials import ContactModel, Materials
 from millsim.dem.neighbor import build_pairs, transfer_history
 from millsim.dem.state import KINDS, ParticleState
 from millsim.dem.step import STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD, STOP_NAN, STOP_REBUILD, run_block
-from millsim.dem.walls import Cylinder, Plane, TriangleMesh, build_triangle_grid, mesh_with_periodic_images
+from millsim.dem.walls import Cylinder, Plane, TriangleMesh, build_triangle_grid, mesh_feature_activity, \
+    mesh_with_periodic_images
 
 
 class SimulationUnstable(RuntimeError):
@@ -307,6 +308,7 @@ class Simulation:
                 tri = w.triangles()
                 if self.periodic_z is not None:
                     tri = mesh_with_periodic_images(tri, *self.periodic_z, margin=2.0 * r_max)
+                tri = np.hstack([tri, mesh_feature_activity(tri)])  # columns 12-17: contactable edges, vertices
                 meta, start, tris = build_triangle_grid(tri, reach=1.01 * r_max, cell_size=max(2.0 * r_max, 1e-6))
                 meta[7] = grid_offset
                 g[0] = len(mesh_meta)
@@ -324,7 +326,7 @@ class Simulation:
         self._wall_geom = np.array(geom).reshape(-1, 7)
         self._wall_kin = np.array(kin).reshape(-1, 10)
         self._wall_material = np.array(mats, np.int64)
-        self._mesh_tri = np.vstack(mesh_tris) if mesh_tris else np.zeros((1, 12))
+        self._mesh_tri = np.vstack(mesh_tris) if mesh_tris else np.zeros((1, 18))
         self._mesh_tri_start = np.zeros(1, np.int64)
         self._mesh_meta = np.vstack(mesh_meta) if mesh_meta else np.zeros((1, 8))
         self._mesh_grid_start = np.concatenate(grid_starts) if grid_starts else np.zeros(2, np.int64)

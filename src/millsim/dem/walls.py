@@ -201,3 +201,48 @@ def build_triangle_grid(tri, reach, cell_size):
     np.cumsum(counts, out=start[1:])
     meta = np.array([*lo, h, *dims, 0.0])
     return meta, start, owners[order]
+
+
+def mesh_feature_activity(tri, rel_tol=1e-6):
+    """Which edges and vertices of a triangle mesh can be contacted: (F, 6) flags (edges ab, bc, ca, vertices a, b, c).
+
+    An edge is active when it is convex seen from the particles' side (its neighbour falls behind
+    the triangle's plane) or has no neighbour; a flat (coplanar) or concave edge is inactive: the
+    faces beside it always hold the contact, so a sphere never touches such an edge alone, and an
+    edge contact there would act twice (as LIGGGHTS marks edges active or not). A vertex is active
+    when one of its edges is. ``tri`` rows: three vertices and the unit normal (periodic images
+    included, so edges at the periodic ends find their neighbours).
+    """
+    v = tri[:, :9].reshape(-1, 3, 3)
+    n = tri[:, 9:12]
+    scale = float(np.ptp(v.reshape(-1, 3), axis=0).max()) or 1.0
+    q = np.round(v / (scale * 1e-9)).astype(np.int64)  # vertex keys, exact for shared vertices
+    keys = [tuple(k) for k in q.reshape(-1, 3)]
+    edges = {}
+    for t in range(len(tri)):
+        for e in range(3):
+            a, b = keys[3 * t + e], keys[3 * t + (e + 1) % 3]
+            edges.setdefault(frozenset((a, b)), []).append((t, e))
+    active = np.zeros((len(tri), 6), bool)
+    for owners in edges.values():
+        for t, e in owners:
+            others = [(u, f) for u, f in owners if u != t]
+            if not others:
+                active[t, e] = True
+                continue
+            for u, f in others:
+                far = v[u, (f + 2) % 3]  # the neighbour's vertex off the shared edge
+                side = float((far - v[t, e]) @ n[t])
+                if side < -rel_tol * scale:
+                    active[t, e] = True  # convex: the neighbour falls away behind this face
+    # a vertex is active when any edge meeting at it (in any triangle) is
+    vertex_active = {}
+    for t in range(len(tri)):
+        for e in range(3):
+            if active[t, e]:
+                vertex_active[keys[3 * t + e]] = True
+                vertex_active[keys[3 * t + (e + 1) % 3]] = True
+    for t in range(len(tri)):
+        for k in range(3):
+            active[t, 3 + k] = vertex_active.get(keys[3 * t + k], False)
+    return active.astype(float)

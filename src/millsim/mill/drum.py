@@ -72,8 +72,13 @@ class DrumSlice:
         return int(round(self.filling * (1 - self.porosity) * math.pi * self.diameter**2 / 4 * self.length
                          / (math.pi * self.ball_diameter**3 / 6)))
 
-    def initial_positions(self):
-        """A jittered square lattice filling the drum from the bottom (axis z, gravity -y)."""
+    def initial_positions(self, z_jitter=True):
+        """A jittered square lattice filling the drum from the bottom (axis z, gravity -y).
+
+        ``z_jitter=False`` keeps every row of the lattice at exactly the same z, as the LIGGGHTS
+        benchmark deck does (bench/liggghts/gen.py): that start is symmetric, and a solver that keeps
+        the symmetry keeps the charge in layers that never mix (see VALIDATION.md, case M).
+        """
         d = self.ball_diameter
         n = self.n_balls()
         rng = np.random.default_rng(self.seed)
@@ -90,6 +95,8 @@ class DrumSlice:
             raise InputError(f"filling = {self.filling!r}: {n} balls do not fit the starting lattice; lower the filling")
         pts = np.c_[np.repeat(xy[:rows], nz, axis=0), np.tile((np.arange(nz) + 0.5) * self.length / nz, rows)][:n]
         pts[:, :2] += rng.uniform(-0.03 * d, 0.03 * d, size=(n, 2))
+        if z_jitter:
+            pts[:, 2] = np.mod(pts[:, 2] + rng.uniform(-0.03 * d, 0.03 * d, size=n), self.length)
         return pts
 
     def build(self, time_step=None):
