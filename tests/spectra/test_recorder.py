@@ -151,7 +151,11 @@ def test_rock_classes_and_specific_power(ball_and_rock_mill):
     assert np.all(np.isfinite(curve)) and curve[0] > 0 and np.all(np.diff(curve) <= 1e-15)
     assert 0.0 < ds.attrs["unsuccessful_share"] < 1.0
     assert np.all(np.isfinite(ds.section_rsd.values))
-    assert ds.attrs["energy_balance"] == pytest.approx(1.0, abs=0.05)
+    # 0.6 s after the drum starts the charge is still settling into its motion, so the balance holds
+    # with the change of its mechanical energy: work in = dissipation + d(E_kin + E_pot)
+    work = float((ds.net_power_w * ds.batch_duration_s).sum())
+    dissipated = float((ds.dissipation_w * ds.batch_duration_s).sum())
+    assert (dissipated + float(ds.mechanical_energy_change_j.sum())) / work == pytest.approx(1.0, abs=0.03)
 
 
 def test_figures_of_a_ball_and_rock_mill(ball_and_rock_mill, tmp_path):
