@@ -71,11 +71,11 @@ class MixingSampler:
         self._open()
 
     def to_dataset_vars(self):
-        rsd = np.stack([b["radial"] for b in self.batches]).mean(axis=0)
+        radial = np.stack([b["radial"] for b in self.batches]).mean(axis=0)
         return dict(
             section_rsd=(("batch", "kind"), np.stack([b["rsd"] for b in self.batches]),
                          dict(long_name="relative standard deviation of counts over the section grid (seed 003 eq. 1)")),
-            radial_fraction=(("kind", "size_class", "radial_band"), rsd,
+            radial_fraction=(("kind", "size_class", "radial_band"), radial,
                              dict(long_name="fraction of the class's particles in each band of r/R")),
         ), dict(radial_band=(np.arange(self.n_bands) + 0.5) / self.n_bands)
 
