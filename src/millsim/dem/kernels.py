@@ -492,10 +492,12 @@ def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, met
     """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.
 
     The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis).
+    Triangle rows (18 floats): vertices a, b, c, unit normal, then flags of which edges (ab, bc, ca)
+    and vertices can be contacted at all (convex or open ones: walls.mesh_feature_activity).
     Candidates are sorted face first, then edge, then vertex; an edge or vertex contact is dropped
-    when its closest point lies on a triangle already in contact (a shared edge or vertex) or in the
-    plane of a face already in contact, so a flat surface split into triangles acts as one plane, a
-    convex edge as one contact and a concave corner as its faces.
+    when it is inactive, when its closest point lies on a face in contact (a shared edge or vertex)
+    or in the plane of one, so a flat surface split into triangles acts as one plane, a convex edge
+    as one contact and a concave corner as its faces.
     """
     ox, oy, oz = kin[0], kin[1], kin[2]
     ux, uy, uz = kin[3], kin[4], kin[5]
