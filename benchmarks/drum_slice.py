@@ -40,11 +40,20 @@ RHO_STEEL, RHO_ROCK, YOUNGS, NU = 7800.0, 2700.0, 1.0e8, 0.3
 
 
 def lattice_charge(case, d, length, seed=12345):
-    """The LIGGGHTS deck's start (gen.py): a jittered square lattice filling from the bottom."""
+    """The LIGGGHTS deck's start (gen.py): a jittered square lattice filling from the bottom.
+
+    Its rows all sit at the same z; with ``--z-jitter`` every sphere moves along z by
+    uniform(-0.03 d, 0.03 d) drawn from numpy's default_rng(777) in file order, so that the same
+    positions can be written into a LIGGGHTS data file (VALIDATION.md, case M).
+    """
     spec = CASES[case]
-    return DrumSlice(diameter=spec["diameter"], length=length, n_lifters=spec["n_lifters"],
-                     lifter_height=spec["lifter"], lifter_width=spec["lifter"], ball_diameter=d,
-                     seed=seed).initial_positions(z_jitter=OPTIONS["z_jitter"])
+    pos = DrumSlice(diameter=spec["diameter"], length=length, n_lifters=spec["n_lifters"],
+                    lifter_height=spec["lifter"], lifter_width=spec["lifter"], ball_diameter=d,
+                    seed=seed).initial_positions(z_jitter=False)
+    if OPTIONS["z_jitter"]:
+        rng = np.random.default_rng(777)
+        pos[:, 2] = np.mod(pos[:, 2] + rng.uniform(-0.03 * d, 0.03 * d, size=len(pos)), length)
+    return pos
 
 
 def sag_charge(length, seed=12345):
