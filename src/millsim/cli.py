@@ -51,12 +51,12 @@ def run(
 
     if not simulated > warmup >= 0:
         raise typer.BadParameter(f"simulated = {simulated} s must exceed warmup = {warmup} s (>= 0)")
+    if not vtk_every >= 0:
+        raise typer.BadParameter(f"--vtk-every = {vtk_every}: it must be >= 0 (s; 0 writes no frames)")
     case = DrumSlice(seed=seed)
     sim = case.build()
     power = PowerLogger()
     sim.attach(power, every=0.02)
-    if vtk_every < 0:
-        raise typer.BadParameter(f"--vtk-every = {vtk_every}: it must be >= 0 (s; 0 writes no frames)")
     if vtk_every > 0:
         from millsim.io import VTKFrameWriter
 
@@ -215,7 +215,10 @@ def spectra(
             edges = [float(x) for x in size_classes_mm.split(",")]
         except ValueError:
             raise typer.BadParameter(f"--size-classes-mm {size_classes_mm!r}: give numbers separated by commas")
-        classes = SizeClasses.from_mm(edges)
+        try:
+            classes = SizeClasses.from_mm(edges)
+        except InputError as err:
+            raise typer.BadParameter(f"--size-classes-mm: {err}") from None
     runs = {}
     for folder in results:
         store = folder / "events.h5"

@@ -37,3 +37,10 @@ def test_liner_is_written_where_it_has_turned():
 
     p = _rotate([[1.0, 0.0, 0.5]], np.zeros(3), [0, 0, 1], math.pi / 2)
     np.testing.assert_allclose(p, [[0.0, 1.0, 0.5]], atol=1e-15)
+
+
+def test_bad_frame_limit(tmp_path):
+    from millsim._validation import InputError
+
+    with pytest.raises(InputError, match="max_frames"):
+        VTKFrameWriter(tmp_path, max_frames=0)

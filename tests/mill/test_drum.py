@@ -85,3 +85,12 @@ def test_same_seed_same_numbers(tmp_path):
         runs.append(json.loads((out / "summary.json").read_text()))
     assert runs[0]["net_power_w"] == runs[1]["net_power_w"]
     assert runs[0]["collisions"] == runs[1]["collisions"]
+
+
+def test_millsim_spectra_bad_options_name_the_option(tmp_path):
+    result = CliRunner().invoke(app, ["spectra", str(tmp_path), "--size-classes-mm", "2,1"])
+    assert result.exit_code != 0 and "size-classes-mm" in result.output
+    result = CliRunner().invoke(app, ["spectra", str(tmp_path), "--size-classes-mm", "two"])
+    assert result.exit_code != 0 and "numbers" in result.output
+    result = CliRunner().invoke(app, ["run", "--output", str(tmp_path / "r"), "--vtk-every", "-1"])
+    assert result.exit_code != 0 and "vtk-every" in result.output

@@ -59,3 +59,12 @@ def test_unsuccessful_collisions_across_the_periodic_boundary():
     rock = [[0, 0, 0.001 + 0.1 - h]]  # h below the contact point, written on the far side of the box
     assert unsuccessful_collisions(ball_i, ball_j, rock, [r], box_z=(0.0, 0.1)).tolist() == [False]
     assert unsuccessful_collisions(ball_i, ball_j, rock, [r]).tolist() == [True]  # without the periodic box
+
+
+def test_bad_mixing_options_name_the_field():
+    with pytest.raises(InputError, match="n_bins"):
+        radial_distribution([0.1], [0.1], 1.0, [0], 1, n_bins=0)
+    with pytest.raises(InputError, match="radius"):
+        radial_distribution([0.1], [0.1], -1.0, [0], 1)
+    with pytest.raises(InputError, match="gap_fraction"):
+        unsuccessful_collisions([[0, 0, 0, 0.01]], [[0.02, 0, 0, 0.01]], [[0, 0.01, 0]], [0.002], gap_fraction=-1)

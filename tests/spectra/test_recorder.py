@@ -101,6 +101,20 @@ def test_recorder_bad_input():
         SpectraRecorder(sim, 0.0)
     with pytest.raises(InputError, match="wall_roles"):
         SpectraRecorder(sim, 1.0, wall_roles=["liner", "end"])
+    with pytest.raises(InputError, match="gap_fraction"):
+        SpectraRecorder(sim, 1.0, gap_fraction=-0.5)
+    with pytest.raises(InputError, match="mill_radius"):
+        SpectraRecorder(sim, 1.0, mill_radius=0.0)
+    with pytest.raises(InputError, match="split_moduli.*Young"):
+        SpectraRecorder(sim, 1.0, split_moduli={"steel": (-2e11, 0.3)})
+    with pytest.raises(InputError, match="split_moduli.*Poisson"):
+        SpectraRecorder(sim, 1.0, split_moduli={"steel": (2e11, 0.7)})
+    with pytest.raises(InputError, match="not defined"):
+        SpectraRecorder(sim, 1.0, split_moduli={"granite": (70e9, 0.25)})
+    with pytest.raises(InputError, match="samples_per_batch"):
+        SpectraRecorder(sim, 1.0, samples_per_batch=0)
+    with pytest.raises(InputError, match="capture_check_every"):
+        SpectraRecorder(sim, 1.0, capture_check_every=-1.0)
 
 
 def test_a_missing_store_says_how_to_record_events(tmp_path):

@@ -130,37 +130,25 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
     # LIGGGHTS 3.8 (tangential_model_history.h) caps the spring alone and adds the dashpot only
     # while sticking, which lets F_t exceed mu F_n.
     ft_max = mu * abs_fn
-    if model[P_TANGENTIAL_CAP] > 0.0:
-        ftx = -k_t * sx
-        fty = -k_t * sy
-        ftz = -k_t * sz
-        fs_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-        if fs_mag > ft_max:
-            ratio = ft_max / fs_mag
-            ftx *= ratio
-            fty *= ratio
-            ftz *= ratio
-            sx = -ftx / k_t
-            sy = -fty / k_t
-            sz = -ftz / k_t
-        else:
-            ftx -= c_t * vtx
-            fty -= c_t * vty
-            ftz -= c_t * vtz
-    else:
-        ftx = -k_t * sx - c_t * vtx
-        fty = -k_t * sy - c_t * vty
-        ftz = -k_t * sz - c_t * vtz
-        ft_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-        if ft_mag > ft_max:
-            ratio = ft_max / ft_mag
-            ftx *= ratio
-            fty *= ratio
-            ftz *= ratio
-            # sliding: the spring holds the limiting force
-            sx = -ftx / k_t
-            sy = -fty / k_t
-            sz = -ftz / k_t
+    spring_only = model[P_TANGENTIAL_CAP] > 0.0
+    dash = 0.0 if spring_only else c_t  # the dashpot inside the capped force, or added below
+    ftx = -k_t * sx - dash * vtx
+    fty = -k_t * sy - dash * vty
+    ftz = -k_t * sz - dash * vtz
+    ft_mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    if ft_mag > ft_max:
+        ratio = ft_max / ft_mag
+        ftx *= ratio
+        fty *= ratio
+        ftz *= ratio
+        # sliding: the spring holds the limiting force
+        sx = -ftx / k_t
+        sy = -fty / k_t
+        sz = -ftz / k_t
+    elif spring_only:
+        ftx -= c_t * vtx
+        fty -= c_t * vty
+        ftz -= c_t * vtz
     hist[row, H_SHEAR] = sx
     hist[row, H_SHEAR + 1] = sy
     hist[row, H_SHEAR + 2] = sz

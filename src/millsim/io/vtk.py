@@ -36,6 +36,8 @@ class VTKFrameWriter:
             import pyevtk  # noqa: F401
         except ImportError as err:  # pragma: no cover - a declared dependency
             raise InputError("VTK output needs pyevtk (pip install pyevtk)") from err
+        if int(max_frames) != max_frames or max_frames < 1:
+            raise InputError(f"max_frames = {max_frames!r} is invalid: it must be a whole number >= 1")
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.max_frames = int(max_frames)

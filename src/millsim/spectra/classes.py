@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from millsim._validation import InputError
+from millsim.dem.state import BALL, ROCK
 
-BALL, ROCK = 0, 1  # as millsim.dem.state
 CONTACT_CLASSES = ("ball-ball", "ball-rock", "rock-rock", "ball-liner", "rock-liner", "ball-end", "rock-end")
 BALL_BALL, BALL_ROCK, ROCK_ROCK, BALL_LINER, ROCK_LINER, BALL_END, ROCK_END = range(7)
 WALL_ROLES = ("liner", "end")

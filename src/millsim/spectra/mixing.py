@@ -39,6 +39,10 @@ def radial_distribution(x, y, radius, classes, n_classes, n_bins=20):
 
     Perfect radial mixing gives every class the same distribution. Returns (fractions, band edges r/R).
     """
+    if int(n_bins) != n_bins or n_bins < 1:
+        raise InputError(f"n_bins = {n_bins!r} is invalid: it must be a whole number >= 1")
+    if not radius > 0:
+        raise InputError(f"radius = {radius!r} is invalid: it must be > 0 (m)")
     r = np.hypot(np.asarray(x, float), np.asarray(y, float)) / radius
     edges = np.linspace(0.0, 1.0, int(n_bins) + 1)
     band = np.clip(np.searchsorted(edges, r, side="right") - 1, 0, int(n_bins) - 1)
@@ -60,6 +64,8 @@ def unsuccessful_collisions(ball_i, ball_j, rock_pos, rock_radius, gap_fraction=
     """
     from scipy.spatial import cKDTree
 
+    if not (gap_fraction >= 0 and np.isfinite(gap_fraction)):
+        raise InputError(f"gap_fraction = {gap_fraction!r} is invalid: it must be >= 0 and finite (of a rock radius)")
     bi = np.asarray(ball_i, float).reshape(-1, 4)
     bj = np.asarray(ball_j, float).reshape(-1, 4)
     out = np.ones(bi.shape[0], bool)

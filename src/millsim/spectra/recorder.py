@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from millsim._validation import InputError
+from millsim._validation import InputError, require_positive, require_range
 from millsim.spectra.classes import COLLISION_ENERGY_BINS, SPECIFIC_ENERGY_BINS, SizeClasses
 from millsim.spectra.mixing import radial_distribution, section_rsd, unsuccessful_collisions
 from millsim.spectra.records import make_records
@@ -100,6 +100,8 @@ class SpectraRecorder:
             raise InputError(f"batch_duration = {batch_duration!r} is invalid: it must be > 0 (s)")
         if int(samples_per_batch) != samples_per_batch or samples_per_batch < 1:
             raise InputError(f"samples_per_batch = {samples_per_batch!r} is invalid: it must be a whole number >= 1")
+        if not (gap_fraction >= 0 and math.isfinite(gap_fraction)):
+            raise InputError(f"gap_fraction = {gap_fraction!r} is invalid: it must be >= 0 and finite (of a rock radius)")
         if len(sim.state) == 0:
             raise InputError("the simulation has no particles: add the charge before starting the recorder")
         sim.run(steps=0)  # set up the engine (time step, walls) if it is not yet
@@ -116,11 +118,13 @@ class SpectraRecorder:
         poisson = np.array([sim.materials.materials[m].poisson_ratio for m in names])
         for name, (y, nu) in (split_moduli or {}).items():
             k = sim.materials.index(name)
+            require_positive(f"split_moduli[{name!r}] Young's modulus", y)
+            require_range(f"split_moduli[{name!r}] Poisson ratio", nu, -1.0, 0.5, low_open=True, high_open=True)
             youngs[k], poisson[k] = y, nu
         self.n_components = int(n_components or (int(st.component.max()) + 1))
         self.accumulator = SpectraAccumulator(self.size_classes, self.n_components, energy_split, youngs, poisson,
                                               collision_bins, specific_bins, wall_roles)
-        self.mixing = MixingSampler(mill_radius, self.size_classes, axis_origin) if mill_radius else None
+        self.mixing = MixingSampler(mill_radius, self.size_classes, axis_origin) if mill_radius is not None else None
         self.batch_duration = float(batch_duration)
         self.samples_per_batch = int(samples_per_batch)
         self.gap_fraction = float(gap_fraction)

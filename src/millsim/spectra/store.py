@@ -140,7 +140,7 @@ def spectra_from_store(path, size_classes=None, energy_split="stiffness", collis
         acc = SpectraAccumulator(size_classes, int(n_components or comp.max() + 1), energy_split,
                                  a["youngs_modulus"], a["poisson_ratio"], collision_bins, specific_bins,
                                  json.loads(a["wall_roles"]))
-        mixing = MixingSampler(mill_radius, size_classes, axis_origin) if mill_radius else None
+        mixing = MixingSampler(mill_radius, size_classes, axis_origin) if mill_radius is not None else None
         acc.open_batch()
         first = 0
         mark = start
