@@ -1,4 +1,4 @@
-"""Mill power models engineers use: Hogg-Fuerstenau, Bond/Rowland, and Morrell's charge shape.
+"""Mill power models engineers use: critical speed, Hogg-Fuerstenau and Bond/Rowland (Morrell: morrell.py, Austin: austin.py).
 
 Sources and their checks are listed in ../shared/notes/models.md (sections 4.4-4.5) and VALIDATION.md.
 Units: SI unless a name says otherwise (Bond's formula is in kW per tonne of balls, D in m).
@@ -70,20 +70,3 @@ def bond_rowland_power(ball_mass, diameter, ball_filling, speed_fraction_critica
     require_positive("ball_mass", ball_mass)
     return 1000.0 * ball_mass / 1000.0 * bond_rowland_power_per_tonne(diameter, ball_filling,
                                                                       speed_fraction_critical, ball_size_mm)
-
-
-def morrell_charge_angles(total_filling, speed_fraction_critical):
-    """Toe and shoulder angles (rad, counter-clockwise from the horizontal) of Morrell's C-model (1996):
-
-    theta_T = 2.5307 (1.2796 - J_t)(1 - exp(-19.42 (phi_c - phi))) + pi/2,
-    phi_c = max(phi, 0.35 (3.364 - J_t)),
-    theta_S = pi/2 - (theta_T - pi/2) ((0.3386 + 0.1041 phi) + (1.54 - 2.5673 phi) J_t).
-    Taken from models.md 4.4, tagged [K]: not yet checked against Morrell's paper or a worked example.
-    """
-    require_range("total_filling", total_filling, 0.0, 0.5, low_open=True)
-    require_range("speed_fraction_critical", speed_fraction_critical, 0.0, 1.5, low_open=True)
-    j, phi = total_filling, speed_fraction_critical
-    phi_c = max(phi, 0.35 * (3.364 - j))
-    toe = 2.5307 * (1.2796 - j) * (1.0 - math.exp(-19.42 * (phi_c - phi))) + math.pi / 2
-    shoulder = math.pi / 2 - (toe - math.pi / 2) * ((0.3386 + 0.1041 * phi) + (1.54 - 2.5673 * phi) * j)
-    return toe, shoulder
