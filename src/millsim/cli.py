@@ -117,19 +117,12 @@ def run(
                   f"simulated L = {model.length * 1000:.0f} mm, {len(sim.state):,} particles, {phi:.0%} of critical "
                   f"({omega * 60 / (2 * math.pi):.1f} rpm)")
     period = 2 * math.pi / omega
-    n_rev = int((rs.simulated - rs.warmup) / period)
-    batch = period
-    if n_rev < 1:
-        # a quick look: one batch of what there is, said plainly
-        batch, n_rev = rs.simulated - rs.warmup, 1
-        console.print(f"[yellow]note[/]: {batch:.3g} s after the warm-up is less than one revolution "
-                      f"({period:.3g} s); the spectra cover that part-revolution only")
     output.mkdir(parents=True, exist_ok=True)
     resolved = case.resolved_toml()
     case_hash = hashlib.sha256(resolved.encode()).hexdigest()[:16]
     _write_text_atomic(output / "case.toml", resolved)
     state = _RunState(case=case, case_file=str(case_file) if case_file is not None else "(embedded default)",
-                      case_hash=case_hash, model=model, power=power, n_rev=n_rev, batch=batch, period=period,
+                      case_hash=case_hash, model=model, power=power, period=period,
                       output=output, next_checkpoint=rs.checkpoint_every or 0.0)
     _advance_run(state, stop_at)
 
@@ -138,12 +131,12 @@ def _advance_run(state, stop_at=None):
     """Run the phases left (settle, warm-up, recording, tail), checkpointing, then write the results."""
     from millsim.dem.simulation import SimulationUnstable
     from millsim.io.checkpoint import write_checkpoint
-    from millsim.mill.charge_motion import ChargeShape
+    from millsim.mill.charge_motion import ChargeShape, VelocityField, warmed_up
     from millsim.spectra import SpectraRecorder
 
     case, model, rs = state.case, state.model, state.case.run
     sim, output = model.sim, state.output
-    can_checkpoint = rs.checkpoint_every is not None and not rs.record_events
+    can_checkpoint = rs.checkpoint_every is not None
     t_wall = time.perf_counter()
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
                   TimeRemainingColumn(), console=console, transient=False) as progress:
@@ -155,13 +148,21 @@ def _advance_run(state, stop_at=None):
                     state.steps_left = int(round(rs.settle / dt))
                 elif state.phase == 1:
                     model.start_rotation()
-                    state.steps_left = int(round(rs.warmup / dt))
+                    state.rotation_started_at = sim.time
+                    auto = rs.warmup == "auto"
+                    state.steps_left = int(round((rs.warmup_max if auto else rs.warmup) / dt))
                 elif state.phase == 2:
+                    state.warmup_s = sim.time - state.rotation_started_at
+                    _plan_recording(state)
                     d_max = float(2 * sim.state.radius.max())
-                    r_tips = case.mill.diameter / 2 - (case.liner.height if case.liner.type == "lifters" else 0.0)
+                    r_tips = case.mill.diameter / 2 - (case.liner.height if case.liner.type in ("lifters", "wave")
+                                                       else 0.0)
                     state.shape = ChargeShape(max(0.0, r_tips - 2 * d_max), case.mill.diameter / 2,
                                               clockwise=case.operation.direction == "clockwise")
-                    sim.attach(state.shape, every=min(0.05, state.period / 20))
+                    every = min(0.05, state.period / 20)
+                    sim.attach(state.shape, every=every)
+                    state.velocity = VelocityField(case.mill.diameter / 2, model.length, n=40)
+                    sim.attach(state.velocity, every=every)
                     state.recorder = SpectraRecorder(sim, state.batch, mill_radius=case.mill.diameter / 2,
                                                      store=output / "events.h5" if rs.record_events else None,
                                                      attrs=dict(case=case.name, case_hash=state.case_hash,
@@ -184,6 +185,10 @@ def _advance_run(state, stop_at=None):
                                   f"{output / 'timeseries.nc'}.")
                     raise typer.Exit(code=2) from None
                 state.steps_left -= n
+                if state.phase == 1 and rs.warmup == "auto" and warmed_up(
+                        state.power.time, state.power.com, state.power.power_w, state.rotation_started_at,
+                        state.period / 2, 0.01 * case.mill.diameter):
+                    state.steps_left = 0
                 rate = (sim.step - s0) / max(time.perf_counter() - t0, 1e-9)
                 progress.update(task, completed=sim.time,
                                 info=f"t = {sim.time:.2f} s, {rate:,.0f} steps/s, {len(sim.events):,} collisions")
@@ -199,13 +204,28 @@ def _advance_run(state, stop_at=None):
                     progress.stop()
                     console.print(f"stopped at t = {sim.time:.3f} s as asked (--stop-at); "
                                   + (f"continue with: millsim run --resume {output}" if can_checkpoint
-                                     else "no checkpoint (run.checkpoint_every is off or events are recorded)"))
+                                     else "no checkpoint (run.checkpoint_every is off)"))
                     raise typer.Exit(code=3)
             state.phase += 1
             state.steps_left = None
     state.wall_s += time.perf_counter() - t_wall
     _write_results(state)
     (output / "checkpoint.pkl").unlink(missing_ok=True)  # the run is complete: its results replace it
+
+
+def _plan_recording(state):
+    """Whole revolutions to record after the warm-up (one part-revolution batch if there is less)."""
+    rs = state.case.run
+    left = rs.simulated - state.warmup_s
+    state.n_rev, state.batch = int(left / state.period + 1e-9), state.period
+    if state.warmup_s is not None and rs.warmup == "auto":
+        console.print(f"warm-up: steady after {state.warmup_s:.2f} s of rotation"
+                      + ("" if state.warmup_s < rs.warmup_max - 1e-9 else " (warmup_max reached: not steady yet)"))
+    if state.n_rev < 1:
+        # a quick look: one batch of what there is, said plainly
+        state.batch, state.n_rev = left, 1
+        console.print(f"[yellow]note[/]: {left:.3g} s after the warm-up is less than one revolution "
+                      f"({state.period:.3g} s); the spectra cover that part-revolution only")
 
 
 def _write_partial(state):
@@ -228,7 +248,8 @@ def _write_results(state):
     settle, wall = rs.settle, state.wall_s
     phi = case.speed_fraction_critical()
     omega = abs(case.angular_speed())
-    mean_w, se_w = power.mean_and_stderr(since=settle + rs.warmup)
+    since = settle + state.warmup_s
+    mean_w, se_w = power.mean_and_stderr(since=since, period=period)
     try:
         toe, shoulder = shape.angles()
     except InputError as err:
@@ -239,10 +260,10 @@ def _write_results(state):
     steady = [steady_state_time(power.time, com[:, a], window=period / 2, band=0.01 * case.mill.diameter).time_s
               for a in (0, 1)] if len(com) > 4 else [None]
     steady_at = None if None in steady else max(steady)
-    if steady_at is None or steady_at > settle + rs.warmup:
+    if steady_at is None or steady_at > since:
         console.print(f"[yellow]note[/]: the charge's centre of mass "
                       f"{'never settled' if steady_at is None else f'settled only at t = {steady_at:.2f} s'}"
-                      f" (averaging began at {settle + rs.warmup:.2f} s): lengthen run.warmup or run.simulated")
+                      f" (averaging began at {since:.2f} s): lengthen run.warmup or run.simulated")
     from millsim.spectra import spectra_summary, write_spectra_netcdf, write_spectra_summary
 
     write_spectra_netcdf(spectra, output / "spectra.nc")
@@ -264,7 +285,9 @@ def _write_results(state):
         "ore_filling": model.ore_filling,
         "time_step_s": sim.time_step,
         "simulated_s": rs.simulated,
-        "warmup_s": rs.warmup,
+        "warmup_s": state.warmup_s,
+        "warmup": "auto" if rs.warmup == "auto" else "fixed",
+        "warmup_reached_steady": None if rs.warmup != "auto" else bool(state.warmup_s < rs.warmup_max - 1e-9),
         "wall_s": wall,
         "speed_fraction_critical": phi,
         "steady_state_at_s": steady_at,
@@ -275,6 +298,7 @@ def _write_results(state):
         "net_power_w_per_m": mean_w / model.length,
         "net_power_kw": mean_w * scale / 1000.0,
         "net_power_kw_stderr": se_w * scale / 1000.0,
+        "power_averaged_over_revolutions": int(math.floor((power.time[-1] - since) / period + 1e-9)),
         "collisions": len(sim.events),
         "dissipated_energy_j": sim.events.dissipated_energy,
         "spectra_revolutions": int(spectra.attrs["n_batches"]),
@@ -282,9 +306,16 @@ def _write_results(state):
         "collision_frequency_per_s": {k: v["collision_frequency_per_s"] for k, v in headline["contact_classes"].items()},
         "E80_total_j": {k: v["E80_total_j"] for k, v in headline["contact_classes"].items()},
     }
-    summary["model_cross_checks"] = _cross_checks(case, model, shape, phi, omega)
+    checks = summary["model_cross_checks"] = _cross_checks(case, model, shape, omega, summary["net_power_kw"])
+    if case.drive.losses:
+        from millsim.models import drive_input_power
+
+        summary["drive_input_power_kw"] = drive_input_power(summary["net_power_kw"], case.drive.losses)
     _write_json_atomic(output / "summary.json", summary)
-    _figures(output, power, sim, case, settle + rs.warmup, (toe, shoulder))
+    write_spectra_netcdf(state.velocity.to_dataset(dict(case=case.name, case_hash=case_hash, seed=rs.seed,
+                                                         millsim_version=millsim.__version__)),
+                         output / "velocity_field.nc")
+    _figures(output, power, sim, case, since, (toe, shoulder), state.velocity, checks)
     from millsim.plots.spectra import plot_class_spectra
 
     plot_class_spectra(spectra, output / "energy_spectra.png")
@@ -297,11 +328,16 @@ def _write_results(state):
         ("net power per metre", f"{mean_w / model.length:.0f} W/m"),
         ("net power (whole mill)", f"{summary['net_power_kw']:.3g} +/- {summary['net_power_kw_stderr']:.2g} kW"),
         ("toe / shoulder", f"{math.degrees(toe):.0f} / {math.degrees(shoulder):.0f} deg (ccw from horizontal); "
-                           f"Morrell {summary['model_cross_checks']['morrell_toe_deg']:.0f} / "
-                           f"{summary['model_cross_checks']['morrell_shoulder_deg']:.0f}"),
-        ("Hogg-Fuerstenau (DEM angle)", f"{summary['model_cross_checks']['hogg_fuerstenau_kw']:.3g} kW"),
-        *([("Bond/Rowland", f"{summary['model_cross_checks']['bond_rowland_kw']:.3g} kW")]
-          if "bond_rowland_kw" in summary["model_cross_checks"] else []),
+                           f"Morrell {checks['morrell_toe_deg']:.0f} / {checks['morrell_shoulder_deg']:.0f}"),
+        ("Morrell C-model net", f"{checks['morrell_net_kw']:.3g} kW (DEM / Morrell = "
+                                f"{checks['dem_over_morrell']:.3f}); gross {checks['morrell_gross_kw']:.3g} kW"),
+        *([("Austin SAG", f"{checks['austin_sag_kw']:.3g} kW")] if "austin_sag_kw" in checks else []),
+        *([("Austin ball mill", f"{checks['austin_ball_mill_kw']:.3g} kW")] if "austin_ball_mill_kw" in checks
+          else []),
+        *([("Bond/Rowland", f"{checks['bond_rowland_kw']:.3g} kW")] if "bond_rowland_kw" in checks else []),
+        ("Hogg-Fuerstenau (DEM angle)", f"{checks['hogg_fuerstenau_kw']:.3g} kW"),
+        *([("drive input (losses)", f"{summary['drive_input_power_kw']:.3g} kW")]
+          if "drive_input_power_kw" in summary else []),
         ("steady state", "not reached" if steady_at is None else f"from t = {steady_at:.2f} s"),
         ("collisions", f"{len(sim.events):,}"),
         ("spectra", f"{summary['spectra_revolutions']} revolutions, dissipation / net power = "
@@ -330,10 +366,13 @@ class _RunState:
     case_hash: str
     model: object
     power: object
-    n_rev: int
-    batch: float
     period: float
     output: Path
+    n_rev: int = 0
+    batch: float = 0.0
+    rotation_started_at: float | None = None
+    warmup_s: float | None = None
+    velocity: object = None
     phase: int = 0  # 0 settle, 1 warm-up, 2 recording, 3 tail, 4 done
     steps_left: int | None = None
     shape: object = None
@@ -343,25 +382,63 @@ class _RunState:
     next_checkpoint: float = 0.0
 
 
-def _cross_checks(case, model, shape, phi, omega):
-    """Empirical models beside the DEM (millsim.models), for the whole mill (kW)."""
+def _cross_checks(case, model, shape, omega, dem_kw):
+    """Empirical models beside the DEM (millsim.models), for the whole mill (kW) and its achieved fillings."""
     from millsim.dem.state import KINDS
-    from millsim.models import bond_rowland_power, hogg_fuerstenau_power, morrell_charge_angles
+    from millsim.models import (
+        austin_ball_mill_power,
+        austin_sag_power,
+        bond_rowland_power,
+        hogg_fuerstenau_power,
+        morrell_charge_density,
+        morrell_gross_power,
+        morrell_net_power,
+        morrell_no_load_power,
+    )
 
+    mill, charge = case.mill, case.charge
     st = model.sim.state
     mass = float(st.mass.sum()) * model.length_scale
-    j_t = case.charge.ball_filling + case.charge.ore_filling
+    j_b, j_o = model.ball_filling, model.ore_filling
+    j_t = j_b + j_o
+    # the empirical models take the share of the critical speed of the inside-liner diameter
+    phi = omega / math.sqrt(2 * 9.81 / mill.diameter)
+    rho_b = case.materials[charge.ball_material].density if j_b > 0 else 7800.0
+    rho_o = case.materials[charge.ore_material].density if j_o > 0 else rho_b
     cx, cy = shape.com / max(shape.n_snapshots, 1)
     alpha = math.degrees(math.atan2(cx, -cy))  # the centre of mass turned away from the vertical
-    toe, shoulder = morrell_charge_angles(j_t, min(phi, 1.5))
-    out = {"dem_centre_of_mass_angle_deg": alpha,
-           "hogg_fuerstenau_kw": hogg_fuerstenau_power(mass, case.mill.diameter / 2, j_t, omega,
+    rho_c = morrell_charge_density(j_t, j_b, rho_o, rho_b, charge.porosity)
+    cones = dict(cone_length=mill.cone_length, trunnion_diameter=mill.trunnion_diameter) if mill.has_cones else {}
+    belly = morrell_net_power(mill.diameter, mill.length, j_t, min(phi, 1.5), rho_c)
+    whole = morrell_net_power(mill.diameter, mill.length, j_t, min(phi, 1.5), rho_c, **cones)
+    no_load = morrell_no_load_power(mill.diameter, mill.length, min(phi, 1.5), cones.get("cone_length", 0.0))
+    # a periodic slice simulates the belly only; a full-length run has its cone ends
+    simulated_cones = mill.has_cones and mill.slice_length is None
+    compare = whole.net_w if simulated_cones else belly.net_w
+    out = {"speed_fraction_critical_inside_liner": phi,
+           "total_filling": j_t,
+           "dem_centre_of_mass_angle_deg": alpha,
+           "hogg_fuerstenau_kw": hogg_fuerstenau_power(mass, mill.diameter / 2, j_t, omega,
                                                        min(max(alpha, 0.0), 90.0)) / 1000.0,
-           "morrell_toe_deg": math.degrees(toe), "morrell_shoulder_deg": math.degrees(shoulder)}
-    if case.charge.ore_filling == 0 and phi < 1.0:
-        ball_mass = float(st.mass[st.kind == KINDS["ball"]].sum()) * model.length_scale
-        out["bond_rowland_kw"] = bond_rowland_power(ball_mass, case.mill.diameter, case.charge.ball_filling, phi,
-                                                    1000 * max(case.charge.ball_sizes)) / 1000.0
+           "morrell_toe_deg": math.degrees(belly.toe_rad), "morrell_shoulder_deg": math.degrees(belly.shoulder_rad),
+           "morrell_inner_radius_m": belly.inner_radius_m,
+           "morrell_charge_density_kg_m3": rho_c,
+           "morrell_belly_kw": belly.cylinder_w / 1000.0,
+           "morrell_cones_kw": whole.cones_w / 1000.0,
+           "morrell_net_kw": whole.net_w / 1000.0,
+           "morrell_no_load_kw": no_load / 1000.0,
+           "morrell_gross_kw": morrell_gross_power(whole.net_w, no_load) / 1000.0,
+           "dem_over_morrell": dem_kw / (compare / 1000.0),
+           "dem_compared_with": "morrell_net_kw" if simulated_cones else "morrell_belly_kw"}
+    if phi < 1.0:
+        if j_o > 0:
+            out["austin_sag_kw"] = austin_sag_power(mill.diameter, mill.length, j_t, j_b, phi, rho_o, rho_b,
+                                                    porosity=charge.porosity) / 1000.0
+        else:
+            out["austin_ball_mill_kw"] = austin_ball_mill_power(mill.diameter, mill.length, j_b, phi, rho_b) / 1000.0
+            ball_mass = float(st.mass[st.kind == KINDS["ball"]].sum()) * model.length_scale
+            out["bond_rowland_kw"] = bond_rowland_power(ball_mass, mill.diameter, j_b, phi,
+                                                        1000 * max(charge.ball_sizes)) / 1000.0
     return out
 
 
@@ -371,45 +448,98 @@ def sim_time_step(sim):
     return sim.time_step
 
 
-def _figures(output, power, sim, case, since, toe_shoulder):
+def _figures(output, power, sim, case, since, toe_shoulder, velocity, checks):
+    """power_trace.png, charge_snapshot.png (by speed), charge_kind.png, charge_shape.png (against Morrell)
+    and velocity_field.png."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
+    from millsim.case.build import liner_profile
+    from millsim.dem.state import KINDS
+
     fig, ax = plt.subplots(figsize=(6, 3.5), constrained_layout=True)
     ax.plot(power.time, power.power_w, lw=1)
     ax.axvline(since, color="0.5", ls="--", lw=0.8, label="averaging starts")
-    ax.set(xlabel="time (s)", ylabel="net power of the slice (W)", title="power trace")
+    ax.set(xlabel="time (s)", ylabel="net power of the simulated length (W)", title="power trace")
     ax.legend()
     fig.savefig(output / "power_trace.png", dpi=120)
     plt.close(fig)
+    r = case.mill.diameter / 2
+    mirror = -1.0 if case.operation.direction == "clockwise" else 1.0
+
+    def ray(ax, angle, label, style):
+        if np.isfinite(angle):
+            a = angle if mirror > 0 else np.pi - angle
+            ax.plot([0, r * np.cos(a)], [0, r * np.sin(a)], style, lw=1, label=label)
+
+    def outline(ax):
+        if case.liner.type in ("lifters", "wave"):
+            angle = sim.wall_angle(0)
+            c, s_ = np.cos(angle), np.sin(angle)
+            prof = liner_profile(case) @ np.array([[c, s_], [-s_, c]])
+            ax.fill(np.r_[prof[:, 0], prof[0, 0]], np.r_[prof[:, 1], prof[0, 1]], fill=False, ec="k", lw=1)
+        else:
+            ax.add_patch(plt.Circle((0, 0), r, fill=False, ec="k", lw=1))
+        ax.set_aspect("equal")
+        ax.set(xlabel="x (m)", ylabel="y (m)", xlim=(-1.05 * r, 1.05 * r), ylim=(-1.05 * r, 1.05 * r))
+
     st = sim.state
     speed = np.linalg.norm(st.velocity, axis=1)
-    fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
-    sc = ax.scatter(st.position[:, 0], st.position[:, 1], c=speed, s=6, cmap="viridis")
-    liner = case.liner
-    if liner.type == "lifters":
-        from millsim.geometry import lifter_liner_profile
-
-        prof = lifter_liner_profile(case.mill.diameter, liner.count, liner.height, liner.top_width,
-                                    base_width=liner.base_width)
-        angle = sim.wall_angle(0)
-        c, s = np.cos(angle), np.sin(angle)
-        prof = prof @ np.array([[c, s], [-s, c]])
-        ax.fill(np.r_[prof[:, 0], prof[0, 0]], np.r_[prof[:, 1], prof[0, 1]], fill=False, ec="k", lw=1)
-    r = case.mill.diameter / 2
-    for name, angle in zip(("toe", "shoulder"), toe_shoulder):
-        if np.isfinite(angle):
-            a = angle if case.operation.direction == "counterclockwise" else np.pi - angle
-            ax.plot([0, r * np.cos(a)], [0, r * np.sin(a)], "r--", lw=1)
-            ax.annotate(f"{name} {np.degrees(angle):.0f} deg", (1.02 * r * np.cos(a), 1.02 * r * np.sin(a)),
-                        color="r", fontsize=8)
-    ax.set_aspect("equal")
-    ax.set(xlabel="x (m)", ylabel="y (m)", title=f"charge at t = {sim.time:.2f} s (mean toe and shoulder)")
-    fig.colorbar(sc, ax=ax, label="speed (m/s)")
-    fig.savefig(output / "charge_snapshot.png", dpi=120)
+    size = 3e4 * (st.radius / r) ** 2 * (0.3 if len(st) > 20000 else 1.0)
+    for name, colour, label in (("charge_snapshot", speed, "speed (m/s)"),
+                                ("charge_kind", st.kind == KINDS["ball"], None)):
+        fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
+        order = np.argsort(st.position[:, 2])  # the near end on top
+        if label:
+            sc = ax.scatter(st.position[order, 0], st.position[order, 1], c=colour[order], s=size[order], cmap="viridis",
+                            lw=0)
+            fig.colorbar(sc, ax=ax, label=label, shrink=0.8)
+        else:
+            ax.scatter(st.position[order, 0], st.position[order, 1], s=size[order], lw=0,
+                       c=np.where(colour[order], "#4c72b0", "#c44e52"))
+            ax.scatter([], [], c="#4c72b0", label="balls")
+            ax.scatter([], [], c="#c44e52", label="rocks")
+            ax.legend(loc="upper left", fontsize=8)
+        outline(ax)
+        for n, angle in zip(("toe", "shoulder"), toe_shoulder):
+            ray(ax, angle, None, "r--")
+        ax.set_title(f"charge at t = {sim.time:.2f} s" + (", coloured by speed" if label else ", by kind"))
+        fig.savefig(output / f"{name}.png", dpi=120)
+        plt.close(fig)
+    # charge shape: the mean solids fraction, DEM toe and shoulder, Morrell's charge shape
+    fig, ax = plt.subplots(figsize=(5.5, 5), constrained_layout=True)
+    e = velocity.edges
+    im = ax.pcolormesh(e, e, velocity.solids_fraction(), cmap="Greys", vmin=0, vmax=0.7, shading="flat")
+    fig.colorbar(im, ax=ax, label="mean solids fraction", shrink=0.8)
+    outline(ax)
+    ray(ax, toe_shoulder[0], "DEM toe / shoulder", "r-")
+    ray(ax, toe_shoulder[1], None, "r-")
+    toe_m, sh_m = np.radians(checks["morrell_toe_deg"]), np.radians(checks["morrell_shoulder_deg"])
+    ray(ax, toe_m, "Morrell toe / shoulder", "b--")
+    ray(ax, sh_m, None, "b--")
+    arc = np.linspace(toe_m, sh_m + 2 * np.pi, 100)
+    arc = arc if mirror > 0 else np.pi - arc
+    ri = checks["morrell_inner_radius_m"]
+    ax.plot(ri * np.cos(arc), ri * np.sin(arc), "b:", lw=1, label="Morrell inner charge surface")
+    ax.legend(loc="upper left", fontsize=7)
+    ax.set_title("charge shape: DEM (mean) against Morrell (1996)")
+    fig.savefig(output / "charge_shape.png", dpi=120)
+    plt.close(fig)
+    # mean velocity field
+    fig, ax = plt.subplots(figsize=(5.5, 5), constrained_layout=True)
+    v = velocity.mean_velocity()
+    c = 0.5 * (e[1:] + e[:-1])
+    xx, yy = np.meshgrid(c, c)
+    keep = velocity.solids_fraction() > 0.02
+    sp = np.hypot(v[0], v[1])
+    q = ax.quiver(xx[keep], yy[keep], v[0][keep], v[1][keep], sp[keep], cmap="viridis", angles="xy")
+    fig.colorbar(q, ax=ax, label="mean speed (m/s)", shrink=0.8)
+    outline(ax)
+    ax.set_title("mean velocity of the charge")
+    fig.savefig(output / "velocity_field.png", dpi=120)
     plt.close(fig)
 
 

@@ -57,3 +57,45 @@ def test_steady_state_of_an_exponential_approach():
 def test_a_drifting_signal_never_reaches_steady_state():
     t = np.arange(0.0, 10.0, 0.01)
     assert steady_state_time(t, 0.1 * t, window=0.5, band=0.01).time_s is None
+
+
+def _approach(tau, t_end=6.0, dt=0.01):
+    t = np.arange(dt, t_end, dt)
+    com = np.stack([0.05 * (1 - np.exp(-t / tau)), -0.08 + 0.02 * np.exp(-t / tau), np.zeros_like(t)], 1)
+    power = 100.0 * (1 - 0.8 * np.exp(-t / tau)) + 2.0 * np.sin(2 * math.pi * 8 * t)  # lifter ripple
+    return t, com, power
+
+
+def test_auto_warmup_waits_for_centre_of_mass_and_power():
+    """Centre of mass and power approach steady values with tau = 0.3 s; band 1 mm and 5 %: the last three
+    half-second windows agree once exp(-t/tau) has fallen to ~1 %, near t = 1.5-2 s."""
+    t, com, power = _approach(0.3)
+    from millsim.mill.charge_motion import warmed_up
+
+    done = [warmed_up(t[t <= e], com[t <= e], power[t <= e], 0.0, 0.5, 1e-3) for e in np.arange(0.5, 6.0, 0.25)]
+    first = 0.5 + 0.25 * done.index(True)
+    assert 1.25 <= first <= 2.5 and all(done[done.index(True):])
+    # a power still rising (by 7 % a second at the end) never counts as steady, however still the charge
+    assert not warmed_up(t, com, power * (1 + 0.5 * t), 0.0, 0.5, 1e-3)
+
+
+def test_velocity_field_of_a_rigidly_rotating_disc():
+    """Particles of a disc turning at omega: each cell's mean velocity is omega x r at its centre (to the
+    spread within the cell), the solids fraction their volume over the cell's."""
+    from millsim.mill.charge_motion import VelocityField
+
+    rng = np.random.default_rng(1)
+    p = rng.uniform(-0.1, 0.1, (200000, 3))
+    p[:, 2] = 0.0
+    omega = 3.0
+    v = np.stack([-omega * p[:, 1], omega * p[:, 0], np.zeros(len(p))], 1)
+    field = VelocityField(0.1, 0.05, n=10)
+    field.add(p, v, np.full(len(p), 1e-4))
+    vx, vy = field.mean_velocity()
+    c = 0.5 * (field.edges[1:] + field.edges[:-1])
+    xx, yy = np.meshgrid(c, c)
+    assert vx == pytest.approx(-omega * yy, abs=omega * 0.02 * 0.003 + 2e-3)
+    assert vy == pytest.approx(omega * xx, abs=2e-3)
+    cell = 0.02**2 * 0.05
+    expected = 2000 * 4 / 3 * math.pi * 1e-12 / cell  # 2000 particles a cell on average
+    assert field.solids_fraction().mean() == pytest.approx(expected, rel=1e-9)

@@ -1,6 +1,7 @@
 import json
 import math
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -59,11 +60,33 @@ def test_millsim_run_writes_summary_and_figures(tmp_path):
     assert summary["net_power_kw"] == pytest.approx(summary["net_power_w"] * 6.0 / 1000.0, rel=1e-12)
     checks = summary["model_cross_checks"]
     assert checks["bond_rowland_kw"] > 0 and checks["hogg_fuerstenau_kw"] > 0 and 200 < checks["morrell_toe_deg"] < 250
+    assert checks["austin_ball_mill_kw"] > 0 and checks["morrell_gross_kw"] > checks["morrell_net_kw"] > 0
+    assert checks["dem_over_morrell"] == pytest.approx(summary["net_power_kw"] / checks["morrell_belly_kw"], rel=1e-12)
+    for name in ("charge_kind", "charge_shape", "velocity_field"):
+        assert (out / f"{name}.png").stat().st_size > 5000, name
+    with xr.open_dataset(out / "velocity_field.nc", engine="h5netcdf") as vf:
+        assert vf.velocity_x.shape == (40, 40) and float(vf.solids_fraction.max()) > 0.3
     from millsim.case import default_case, load_case
 
     assert load_case(out / "case.toml") == default_case().model_copy(
         update={"run": default_case().run.model_copy(update={"simulated": 0.8, "warmup": 0.3})})
     assert (out / "vtk" / "particles.pvd").exists() and (out / "vtk" / "walls.pvd").exists()
+
+
+def test_an_automatic_warmup_ends_when_the_mill_is_steady(tmp_path):
+    from millsim.case import default_case_text
+
+    case = tmp_path / "auto.toml"
+    case.write_text(default_case_text().replace('simulated = "4.6 s"', 'simulated = "2.7 s"')
+                    + '\n[drive]\nlosses = { motor = 0.085, gearbox = 0.02 }\n')
+    out = tmp_path / "res"
+    result = CliRunner().invoke(app, ["run", str(case), "--output", str(out), "--vtk-every", "0"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    # three half-revolution windows (1.5 s) at least; steady before the 2.5 s cap
+    assert summary["warmup"] == "auto" and 1.5 < summary["warmup_s"] < 2.5 and summary["warmup_reached_steady"]
+    assert "warm-up: steady after" in result.output
+    assert summary["drive_input_power_kw"] == pytest.approx(summary["net_power_kw"] / (0.915 * 0.98), rel=1e-12)
 
 
 def test_millsim_spectra_recomputes_from_recorded_events(tmp_path):
@@ -129,6 +152,37 @@ def test_a_stopped_run_resumed_from_its_checkpoint_ends_with_the_same_numbers(tm
     assert result.exit_code != 0 and "no checkpoint" in result.output
 
 
+def test_a_recording_run_killed_after_its_checkpoint_resumes_to_the_same_events(tmp_path):
+    """--record-events: stop at 0.7 s (checkpoint), go on to 0.9 s (more records written), then resume from
+    the 0.7 s checkpoint as if the run had been killed at 0.9 s: the records written after the
+    checkpoint are dropped and the run ends with the events and spectra of an uninterrupted one."""
+    import shutil
+
+    import h5py
+    import numpy as np
+
+    args = ["--simulated", "0.6", "--warmup", "0.2", "--vtk-every", "0", "--record-events"]
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    assert CliRunner().invoke(app, ["run", "--output", str(whole), *args]).exit_code == 0
+    result = CliRunner().invoke(app, ["run", "--output", str(parts), *args, "--stop-at", "0.7"])
+    assert result.exit_code == 3, result.output
+    shutil.copy(parts / "checkpoint.pkl", tmp_path / "at_0.7.pkl")
+    result = CliRunner().invoke(app, ["run", "--resume", str(parts), "--stop-at", "0.9"])
+    assert result.exit_code == 3, result.output
+    shutil.copy(tmp_path / "at_0.7.pkl", parts / "checkpoint.pkl")
+    result = CliRunner().invoke(app, ["run", "--resume", str(parts)])
+    assert result.exit_code == 0, result.output
+    with h5py.File(whole / "events.h5") as a, h5py.File(parts / "events.h5") as b:
+        assert a["records"].shape == b["records"].shape and a["records"].shape[0] > 1000
+        for name in ("records", "samples"):
+            ra, rb = a[name][:], b[name][:]
+            for field in ra.dtype.names:  # NaN where a field does not apply (a wall has no second body)
+                assert np.array_equal(ra[field], rb[field], equal_nan=ra[field].dtype.kind == "f"), (name, field)
+    sa = json.loads((whole / "spectra_summary.json").read_text())
+    sb = json.loads((parts / "spectra_summary.json").read_text())
+    assert sa == sb
+
+
 def test_an_unstable_run_stops_with_the_reason_and_keeps_its_power_trace(tmp_path, monkeypatch):
     from millsim.dem import Simulation
     from millsim.dem.simulation import SimulationUnstable
@@ -150,3 +204,17 @@ def test_an_unstable_run_stops_with_the_reason_and_keeps_its_power_trace(tmp_pat
 
     with xr.open_dataset(out / "timeseries.nc", engine="h5netcdf") as ts:
         assert ts.time.size > 10 and ts.attrs["stopped_at_s"] > 0.5
+
+
+def test_power_is_averaged_over_whole_revolutions():
+    """A torque with a once-per-revolution swing: the mean over whole revolutions is the true mean; a
+    window ending mid-revolution is not."""
+    from millsim.mill import PowerLogger
+
+    log = PowerLogger()
+    period = 0.5
+    log.time = list(np.arange(0.01, 2.26, 0.01))
+    log.power_w = [10.0 + 5.0 * math.sin(2 * math.pi * t / period) for t in log.time]
+    mean, se = log.mean_and_stderr(since=0.0, period=period)
+    assert mean == pytest.approx(10.0, abs=1e-9) and se < 1e-9  # four whole revolutions, 0.25 s left out
+    assert abs(np.mean(log.power_w) - 10.0) > 0.1

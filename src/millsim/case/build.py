@@ -10,7 +10,7 @@ import numpy as np
 from millsim._validation import InputError
 from millsim.case.schema import G, Case
 from millsim.dem import ContactModel, Materials, Plane, Rotation, Simulation, TriangleMesh
-from millsim.geometry import lifter_liner_mesh
+from millsim.geometry import cone_end_mesh, lifter_liner_profile, profile_mesh, wave_liner_profile
 from millsim.mill.charge import ball_counts, bed_solid_volume, place_randomly, rock_sizes_equal_mass_per_log_size
 
 
@@ -21,9 +21,10 @@ class MillModel:
     case: Case
     sim: Simulation
     drum_walls: list = field(default_factory=list)  # wall indices that rotate with the drum (liner, end walls)
-    length: float = 0.0  # simulated length (m)
+    length: float = 0.0  # simulated length of the belly (m)
     ball_filling: float = 0.0  # achieved J_b
     ore_filling: float = 0.0  # achieved ore bed filling
+    z_belly: float = 0.0  # where the belly starts along the axis (the feed cone's length; 0: flat ends)
 
     @property
     def angular_speed(self):
@@ -31,7 +32,8 @@ class MillModel:
 
     @property
     def length_scale(self):
-        """Full mill length over simulated length: the factor from slice power to mill power."""
+        """Full mill length over simulated length: the factor from slice power to mill power (1 with cone ends,
+        which are simulated whole)."""
         return self.case.mill.length / self.length
 
     def start_rotation(self):
@@ -75,9 +77,10 @@ def build_mill(case: Case) -> MillModel:
     sim = Simulation(mats, ContactModel(cm.normal, rolling=cm.rolling, damping=cm.damping), gravity=(0.0, -G, 0.0),
                      periodic_z=(0.0, length) if periodic else None, time_step_fraction=case.run.time_step_fraction)
     drum = []
-    if liner.type == "lifters":
-        wall = lifter_liner_mesh(mill.diameter, length, liner.count, liner.height, liner.top_width, liner.material,
-                                 n_z=max(1, int(round(length / 0.05))), base_width=liner.base_width)
+    z0 = mill.cone_length if mill.has_cones and not periodic else 0.0
+    n_z = max(1, int(round(length / 0.05)))
+    if liner.type in ("lifters", "wave"):
+        wall = profile_mesh(liner_profile(case), length, liner.material, n_z=n_z, z0=z0)
         r_inner = mill.diameter / 2 - (liner.height if liner.count else 0.0)
     else:
         if not liner.stl.is_file():
@@ -88,7 +91,12 @@ def build_mill(case: Case) -> MillModel:
         rho = np.hypot(wall.vertices[:, 0], wall.vertices[:, 1])
         r_inner = float(rho.min())
     drum.append(sim.add_wall(wall))
-    if not periodic:
+    if not periodic and mill.has_cones:
+        # conical heads, closed at the trunnions; they turn with the drum
+        for z_shell, toward in ((z0, -1), (z0 + length, +1)):
+            drum.append(sim.add_wall(cone_end_mesh(mill.diameter, mill.trunnion_diameter, mill.cone_length, z_shell,
+                                                   toward, liner.material)))
+    elif not periodic:
         for point, normal in (((0, 0, 0), (0, 0, 1)), ((0, 0, length), (0, 0, -1))):
             drum.append(sim.add_wall(Plane(point, normal, liner.material, rotation=Rotation((0, 0, 0), (0, 0, 1), 0.0),
                                            name="end wall")))
@@ -111,6 +119,7 @@ def build_mill(case: Case) -> MillModel:
         raise InputError("the charge is empty: raise charge.ball_filling or charge.ore_filling")
     diam = np.asarray(diam)
     pos = place_randomly(diam, r_inner, length, rng, periodic=periodic)
+    pos[:, 2] += z0  # the charge starts in the belly
     material = np.asarray(material)
     kind = np.asarray(kind)
     for m in dict.fromkeys(material.tolist()):
@@ -120,4 +129,14 @@ def build_mill(case: Case) -> MillModel:
                 sim.add_particles(pos[sel], diam[sel] / 2, m, kind=k)
     v = math.pi * mill.diameter**2 / 4 * length * (1 - charge.porosity)
     vol = math.pi * diam**3 / 6
-    return MillModel(case, sim, drum, length, float(vol[kind == "ball"].sum() / v), float(vol[kind == "rock"].sum() / v))
+    return MillModel(case, sim, drum, length, float(vol[kind == "ball"].sum() / v), float(vol[kind == "rock"].sum() / v),
+                     z_belly=z0)
+
+
+def liner_profile(case: Case):
+    """The cross-section (x, y) of a parametric liner at angle 0: lifter bars on curved or flat plates, or waves."""
+    mill, liner = case.mill, case.liner
+    if liner.type == "wave":
+        return wave_liner_profile(mill.diameter, liner.count, liner.height)
+    return lifter_liner_profile(mill.diameter, liner.count, liner.height, liner.top_width,
+                                n_arc=1 if liner.plates == "flat" else 8, base_width=liner.base_width)

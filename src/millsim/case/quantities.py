@@ -50,7 +50,11 @@ _WRITTEN_AS = {"m": ("mm", 1e3), "Pa": ("MPa", 1e-6)}  # as engineers write size
 def format_quantity(value, unit):
     """An SI float as a case-file string, e.g. 0.3, "m" -> "300 mm" (round-trips through parse_quantity)."""
     shown, factor = _WRITTEN_AS.get(unit, (unit, 1.0))
-    return f"{value * factor:.12g} {shown}"
+    for digits in (12, 15, 16, 17):  # the shortest text that reads back as the same float
+        text = f"{value * factor:.{digits}g} {shown}"
+        if parse_quantity("value", text, unit) == value:
+            break
+    return text
 
 
 def parse_speed(field, value):

@@ -30,10 +30,20 @@ def _quantity(unit):
     return Annotated[float, BeforeValidator(convert), Field(json_schema_extra={"unit": unit})]
 
 
+def _time_or_auto():
+    def convert(value, info: ValidationInfo):
+        if value == "auto" or (isinstance(value, float) and info.context and info.context.get("si")):
+            return value
+        return parse_quantity(info.field_name, value, "s")
+
+    return Annotated[float | Literal["auto"], BeforeValidator(convert), Field(json_schema_extra={"unit": "s"})]
+
+
 Length = _quantity("m")
 Time = _quantity("s")
 Density = _quantity("kg/m3")
 Pressure = _quantity("Pa")
+TimeOrAuto = _time_or_auto()
 
 
 class _Section(BaseModel):
@@ -54,26 +64,45 @@ class Mill(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        self._require("mill", positive=("diameter", "length", "slice_length"))
+        self._require("mill", positive=("diameter", "length", "slice_length", "cone_length"),
+                      nonnegative=("trunnion_diameter",))
+        if (self.cone_length is None) != (self.trunnion_diameter is None):
+            raise ValueError("mill: cone ends need both cone_length and trunnion_diameter (or neither: flat ends)")
+        if self.trunnion_diameter is not None and not self.trunnion_diameter < self.diameter:
+            raise ValueError(f"mill.trunnion_diameter = {self.trunnion_diameter:g} m is invalid: it must be smaller "
+                             f"than mill.diameter = {self.diameter:g} m")
         return self
+
+    @property
+    def has_cones(self):
+        return self.cone_length is not None
 
     diameter: Length = Field(description="inside-liner diameter")
     length: Length = Field(description="effective grinding length of the real mill (power is scaled to it)")
     slice_length: Length | None = Field(None, description="length simulated as a periodic slice; none: the "
                                                           "whole length between end walls",
                                         json_schema_extra={"unit": "m"})
+    cone_length: Length | None = Field(None, description="axial length of each conical end (feed and discharge); "
+                                                         "none: flat ends", json_schema_extra={"unit": "m"})
+    trunnion_diameter: Length | None = Field(None, description="diameter where the cones meet the trunnions",
+                                             json_schema_extra={"unit": "m"})
 
 
 class Liner(_Section):
-    """Lifter bars on the shell (rectangular or trapezoidal), or an STL file."""
+    """Lifter bars on the shell (rectangular or trapezoidal, on curved or flat plates), a wave liner, or an STL file."""
 
-    type: Literal["lifters", "stl"] = "lifters"
-    count: int = Field(8, ge=0, description="number of lifter bars")
-    height: Length = Field("10 mm", description="radial height of a lifter above the shell")
+    type: Literal["lifters", "wave", "stl"] = "lifters"
+    count: int = Field(8, ge=0, description="number of lifter bars (type = wave: of waves)")
+    height: Length = Field("10 mm", description="radial height of a lifter above the shell (wave: crest above "
+                                                "trough)")
     top_width: Length = Field("10 mm", description="tangential width of a lifter's top")
     base_width: Length | None = Field(None, description="tangential width at the shell; none: = top_width "
                                                         "(rectangular bars); wider: trapezoidal",
                                       json_schema_extra={"unit": "m"})
+    face_angle: float | None = Field(None, description="angle of a lifter's faces from the radial direction, deg "
+                                                       "(instead of base_width: base = top + 2 h tan(angle))")
+    plates: Literal["curved", "flat"] = Field("curved", description="shell plates between lifters: following the "
+                                                                    "shell, or flat chords")
     stl: Path | None = Field(None, description="STL liner (type = stl), closed or open, normals facing the charge")
     stl_units: Literal["m", "mm"] = "mm"
     material: str = "liner"
@@ -83,6 +112,13 @@ class Liner(_Section):
         self._require("liner", positive=("top_width", "base_width"), nonnegative=("height",))
         if self.type == "stl" and self.stl is None:
             raise ValueError("liner.type = 'stl' needs liner.stl = \"path/to/liner.stl\"")
+        if self.face_angle is not None:
+            if self.base_width is not None:
+                raise ValueError("liner: give base_width or face_angle, not both")
+            if not 0.0 <= self.face_angle < 60.0:
+                raise ValueError(f"liner.face_angle = {self.face_angle!r} deg is invalid: it must lie in [0, 60)")
+            self.base_width = self.top_width + 2.0 * self.height * math.tan(math.radians(self.face_angle))
+            self.face_angle = None  # resolved into base_width (the resolved case states the width)
         if self.base_width is not None and self.base_width < self.top_width:
             raise ValueError(f"liner.base_width = {self.base_width:g} m is invalid: it must be >= top_width "
                              f"({self.top_width:g} m)")
@@ -111,6 +147,15 @@ class Charge(_Section):
     ball_sizes: list[Length] = Field(["10 mm"], description="ball diameters", json_schema_extra={"unit": "m"})
     ball_mass_fractions: list[float] | None = Field(None, description="mass fraction of each ball size; none: "
                                                                       "equal")
+    ball_charge: Literal["sizes", "seasoned"] = Field(
+        "sizes", description="sizes: ball_sizes with ball_mass_fractions; seasoned: the equilibrium charge of "
+                             "make-up balls of makeup_ball_size worn down to discard_ball_size")
+    makeup_ball_size: Length | None = Field(None, description="seasoned charge: diameter of the balls added",
+                                            json_schema_extra={"unit": "m"})
+    discard_ball_size: Length | None = Field(None, description="seasoned charge: balls leave (through the grate or "
+                                                               "as scats) below this diameter",
+                                             json_schema_extra={"unit": "m"})
+    seasoned_classes: int = Field(4, ge=1, le=20, description="seasoned charge: number of ball sizes simulated")
     ball_material: str = "steel"
     ore_filling: float = Field(0.0, description="share of the mill volume taken by the ore bed (J_t - J_b)")
     ore_size_range: list[Length] | None = Field(None, description="[smallest, largest] rock diameter",
@@ -130,6 +175,8 @@ class Charge(_Section):
             raise ValueError(f"charge total filling J_t = {total:g} is invalid: it must lie in (0, 0.5]")
         if not 0.0 < self.porosity < 1.0:
             raise ValueError(f"charge.porosity = {self.porosity!r} is invalid: it must lie in (0, 1)")
+        if self.ball_charge == "seasoned":
+            self._season()
         if self.ball_filling > 0:
             if not self.ball_sizes or min(self.ball_sizes) <= 0:
                 raise ValueError("charge.ball_sizes must list positive diameters")
@@ -144,6 +191,22 @@ class Charge(_Section):
                 raise ValueError(f"charge.ore_size_range = {r!r} is invalid: give [smallest, largest] rock "
                                  f"diameters, 0 < smallest <= largest")
         return self
+
+    def _season(self):
+        from millsim.mill.charge import seasoned_ball_charge
+
+        self._require("charge", positive=("makeup_ball_size", "discard_ball_size"))
+        top, bottom = self.makeup_ball_size, self.discard_ball_size
+        if top is None or bottom is None or not bottom < top:
+            raise ValueError(f"charge.ball_charge = 'seasoned' needs makeup_ball_size > discard_ball_size > 0 (got "
+                             f"{top!r} and {bottom!r} m)")
+        sizes, fractions = seasoned_ball_charge(top, bottom, self.seasoned_classes)
+        given = {"ball_sizes", "ball_mass_fractions"} & self.model_fields_set
+        if given and not (len(self.ball_sizes) == len(sizes) and all(
+                math.isclose(a, b, rel_tol=1e-6) for a, b in zip(self.ball_sizes, sizes))):
+            raise ValueError("charge: a seasoned charge sets ball_sizes and ball_mass_fractions itself; "
+                             "remove them or use ball_charge = 'sizes'")
+        self.ball_sizes, self.ball_mass_fractions = [float(d) for d in sizes], [float(f) for f in fractions]
 
     @property
     def fractions(self):
@@ -179,7 +242,10 @@ class ContactModelSpec(_Section):
 
 class Run(_Section):
     simulated: Time = Field("4.6 s", description="simulated time after the charge has settled")
-    warmup: Time = Field("1.5 s", description="time from the start of rotation before anything is collected")
+    warmup: TimeOrAuto = Field("1.5 s", description="time from the start of rotation before anything is collected; "
+                                                     "\"auto\": until the centre of mass and the power are steady "
+                                                     "(at most warmup_max)")
+    warmup_max: Time = Field("6 s", description="longest automatic warm-up")
     settle: Time = Field("0.2 s", description="settling at rest before the mill starts")
     power_every: Time = Field("0.02 s", description="interval of the power trace")
     vtk_every: Time | None = Field("0.1 s", description="ParaView frames every this long; 0 s: no frames",
@@ -193,10 +259,30 @@ class Run(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        self._require("run", positive=("simulated", "power_every", "checkpoint_every"),
-                      nonnegative=("warmup", "settle", "vtk_every"))
-        if not self.simulated > self.warmup >= 0:
-            raise ValueError(f"run.simulated = {self.simulated:g} s must exceed run.warmup = {self.warmup:g} s")
+        self._require("run", positive=("simulated", "power_every", "checkpoint_every", "warmup_max"),
+                      nonnegative=("settle", "vtk_every"))
+        if self.warmup == "auto":
+            if not self.simulated > self.warmup_max:
+                raise ValueError(f"run.simulated = {self.simulated:g} s must exceed run.warmup_max = "
+                                 f"{self.warmup_max:g} s (the longest automatic warm-up)")
+        else:
+            self._require("run", nonnegative=("warmup",))
+            if not self.simulated > self.warmup:
+                raise ValueError(f"run.simulated = {self.simulated:g} s must exceed run.warmup = {self.warmup:g} s")
+        return self
+
+
+class Drive(_Section):
+    """Losses between the shell and the drive's input, each a fraction (seed 001: motor 0.085, bearings and
+    gears 0.025, gearbox 0.02); none: only the net power is reported."""
+
+    losses: dict[str, float] = Field(default_factory=dict, description="name = fractional loss in [0, 1)")
+
+    @model_validator(mode="after")
+    def _check(self):
+        for name, loss in self.losses.items():
+            if not (math.isfinite(loss) and 0.0 <= loss < 1.0):
+                raise ValueError(f"drive.losses.{name} = {loss!r} is invalid: it must lie in [0, 1)")
         return self
 
 
@@ -213,6 +299,7 @@ class Case(_Section):
     contacts: list[ContactPair]
     contact_model: ContactModelSpec = ContactModelSpec()
     run: Run = Run()
+    drive: Drive = Drive()
 
     @model_validator(mode="after")
     def _check(self):
@@ -238,11 +325,11 @@ class Case(_Section):
                 if frozenset((a, b)) not in have:
                     raise ValueError(f"contacts: no pair for ({a!r}, {b!r}); add [[contacts]] pair = [\"{a}\", "
                                      f"\"{b}\"] with restitution, friction and rolling_friction")
-        if liner.type == "lifters":
+        if liner.type in ("lifters", "wave"):
             if not 0 <= liner.height < 0.25 * mill.diameter:
                 raise ValueError(f"liner.height = {liner.height:g} m is invalid: lifters must be lower than a quarter "
                                  f"of the diameter ({0.25 * mill.diameter:g} m)")
-            if liner.count > 0:
+            if liner.type == "lifters" and liner.count > 0:
                 spacing = math.pi * (mill.diameter - 2 * liner.height) / liner.count - liner.top_width
                 d_max = max(charge.ball_sizes) if charge.ball_filling > 0 else 0.0
                 if d_max > 0 and spacing < d_max:
@@ -306,6 +393,8 @@ def _with_units(model):
             out[name] = {k: _with_units(v) if isinstance(v, BaseModel) else v for k, v in value.items()}
         elif isinstance(value, list) and value and isinstance(value[0], BaseModel):
             out[name] = [_with_units(v) for v in value]
+        elif unit and isinstance(value, str):
+            out[name] = value
         elif unit and isinstance(value, list):
             out[name] = [format_quantity(v, unit) for v in value]
         elif unit:

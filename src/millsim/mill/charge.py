@@ -21,6 +21,30 @@ def ball_counts(solid_volume, sizes, mass_fractions):
     return np.rint(solid_volume * f / (math.pi * sizes**3 / 6.0)).astype(np.int64)
 
 
+def seasoned_ball_charge(makeup_size, discard_size, n_classes=4, wear_exponent=2.0):
+    """Equilibrium ("seasoned") ball charge from one make-up size: class diameters (m) and mass fractions.
+
+    Balls added at D wear until they leave at d_0. If each ball loses mass at a rate proportional to
+    d^Delta (Delta = 2, the surface-area law of Bond 1958 and Austin, Klimpel & Luckie 1984: a
+    constant rate of diameter loss), the steady number of balls per unit diameter goes as d^(2 - Delta),
+    and the mass finer than d is F(d) = (d^m - d_0^m)/(D^m - d_0^m), m = 6 - Delta (= 4).
+    Classes have equal size ratios; each is represented by the diameter of its mean ball mass.
+    """
+    if not 0 < discard_size < makeup_size:
+        raise InputError(f"seasoned charge: need makeup_ball_size > discard_ball_size > 0 (got {makeup_size!r} and "
+                         f"{discard_size!r} m)")
+    if not 0 <= wear_exponent < 5:
+        raise InputError(f"wear_exponent = {wear_exponent!r} is invalid: it must lie in [0, 5)")
+    m = 6.0 - wear_exponent
+    edges = np.geomspace(discard_size, makeup_size, int(n_classes) + 1)
+    cum = (edges**m - discard_size**m) / (makeup_size**m - discard_size**m)
+    fractions = np.diff(cum)
+    k = 3.0 - wear_exponent  # number density ~ d^(2 - Delta): mean d^3 over the class
+    lo, hi = edges[:-1], edges[1:]
+    mean_d3 = (hi ** (k + 3) - lo ** (k + 3)) / (k + 3) / ((hi**k - lo**k) / k if k != 0 else np.log(hi / lo))
+    return mean_d3 ** (1.0 / 3.0), fractions
+
+
 def rock_sizes_equal_mass_per_log_size(solid_volume, smallest, largest, rng):
     """Rock diameters (m) of total volume ``solid_volume`` with equal mass in every log-size interval.
 

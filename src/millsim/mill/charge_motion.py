@@ -111,3 +111,85 @@ def steady_state_time(time, signal, window, band):
     while k > 0 and inside[k - 1]:
         k -= 1
     return SteadyState(float(starts[k]) if k < inside.size - 1 else None, float(final), band)
+
+
+class VelocityField:
+    """Mean velocity and solids fraction of the charge on a square grid over the cross-section (a logger).
+
+    Each snapshot adds every particle's in-plane velocity (vx, vy) and volume to the cell holding its
+    centre; the mean velocity of a cell is the volume-weighted mean over all snapshots, its solids
+    fraction the mean solid volume over the cell's volume (area times ``length``). ``half_width``
+    (m) is half the side of the grid, centred on the axis; ``n`` cells along each side.
+    """
+
+    def __init__(self, half_width, length, n=40):
+        if not half_width > 0 or not length > 0 or int(n) < 2:
+            raise InputError(f"half_width = {half_width!r} m and length = {length!r} m must be > 0, n = {n!r} >= 2")
+        self.half_width, self.length, self.n = float(half_width), float(length), int(n)
+        self.edges = np.linspace(-self.half_width, self.half_width, self.n + 1)
+        self.volume = np.zeros(self.n * self.n)
+        self.momentum = np.zeros((2, self.n * self.n))  # sum of volume x (vx, vy)
+        self.n_snapshots = 0
+
+    def add(self, position, velocity, radius):
+        h = 2 * self.half_width / self.n
+        i = np.floor((position[:, 0] + self.half_width) / h).astype(np.int64)
+        j = np.floor((position[:, 1] + self.half_width) / h).astype(np.int64)
+        ok = (i >= 0) & (i < self.n) & (j >= 0) & (j < self.n)
+        cell = (j * self.n + i)[ok]
+        vol = 4.0 / 3.0 * math.pi * radius[ok] ** 3
+        size = self.n * self.n
+        self.volume += np.bincount(cell, vol, size)
+        self.momentum[0] += np.bincount(cell, vol * velocity[ok, 0], size)
+        self.momentum[1] += np.bincount(cell, vol * velocity[ok, 1], size)
+        self.n_snapshots += 1
+
+    def __call__(self, sim):
+        self.add(sim.state.position, sim.state.velocity, sim.state.radius)
+
+    def mean_velocity(self):
+        """(vx, vy) of each cell, shape (2, n, n) indexed [component, y, x], m/s; NaN where no solids passed."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            v = np.where(self.volume > 0, self.momentum / self.volume, np.nan)
+        return v.reshape(2, self.n, self.n)
+
+    def solids_fraction(self):
+        """Mean solid volume fraction of each cell, shape (n, n) indexed [y, x]."""
+        cell_volume = (2 * self.half_width / self.n) ** 2 * self.length
+        return (self.volume / max(self.n_snapshots, 1) / cell_volume).reshape(self.n, self.n)
+
+    def to_dataset(self, attrs=None):
+        import xarray as xr
+
+        c = 0.5 * (self.edges[1:] + self.edges[:-1])
+        v = self.mean_velocity()
+        return xr.Dataset(
+            {"velocity_x": (("y", "x"), v[0], {"units": "m/s", "long_name": "mean velocity, x"}),
+             "velocity_y": (("y", "x"), v[1], {"units": "m/s", "long_name": "mean velocity, y"}),
+             "solids_fraction": (("y", "x"), self.solids_fraction(), {"units": "1"})},
+            coords={"x": ("x", c, {"units": "m"}), "y": ("y", c, {"units": "m"})},
+            attrs=dict(attrs or {}, n_snapshots=self.n_snapshots))
+
+
+def warmed_up(time, com, power, t_start, window, com_band, power_band=0.05, n_windows=3):
+    """Whether a mill started at ``t_start`` has reached steady state: the last ``n_windows`` window
+    means (windows of ``window`` s, half a revolution say) of the centre of mass (x and y) lie within
+    ``com_band`` (m) of their mean (seed 001's criterion, +/- 0.15 m there) and those of the power within
+    ``power_band`` of its mean (a fraction)."""
+    t = np.asarray(time, float)
+    if t.size == 0 or t[-1] - t_start < n_windows * window:
+        return False
+    ends = t[-1] - window * np.arange(n_windows)[::-1]
+    com = np.asarray(com, float).reshape(-1, 3)
+    p = np.asarray(power, float)
+    means = []
+    for e in ends:
+        sel = (t > e - window) & (t <= e)
+        if not sel.any():
+            return False
+        means.append([com[sel, 0].mean(), com[sel, 1].mean(), p[sel].mean()])
+    m = np.array(means)
+    com_ok = np.all(np.abs(m[:, :2] - m[:, :2].mean(axis=0)) <= com_band)
+    p_mean = m[:, 2].mean()
+    power_ok = p_mean != 0 and np.all(np.abs(m[:, 2] - p_mean) <= power_band * abs(p_mean))
+    return bool(com_ok and power_ok)

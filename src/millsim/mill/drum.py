@@ -151,10 +151,23 @@ class PowerLogger:
             coords={"time": ("time", np.asarray(self.time), {"units": "s"}), "axis": ["x", "y", "z"]},
             attrs=attrs or {})
 
-    def mean_and_stderr(self, since, n_batches=5):
-        """Mean power after ``since`` (s) and its standard error from batch means (W)."""
+    def mean_and_stderr(self, since, n_batches=5, period=None):
+        """Mean power after ``since`` (s) and its standard error from batch means (W).
+
+        Given the revolution ``period`` (s) and at least two whole revolutions after ``since``, the mean
+        is taken over whole revolutions and each revolution is a batch (the torque of a lifted
+        charge repeats with the lifter passing, so part-revolutions bias the mean); otherwise
+        ``n_batches`` equal batches of the samples after ``since``.
+        """
         t = np.asarray(self.time)
-        p = np.asarray(self.power_w)[t > since]
+        p = np.asarray(self.power_w)
+        if period is not None and t.size and (t[-1] - since) / period >= 2 - 1e-9:
+            n_rev = int(math.floor((t[-1] - since) / period + 1e-9))
+            k = np.floor((t - since - 1e-12) / period).astype(np.int64)  # revolution of each interval's end
+            sel = (t > since + 1e-12) & (k < n_rev)
+            means = np.array([p[sel & (k == i)].mean() for i in range(n_rev)])
+            return float(p[sel].mean()), float(means.std(ddof=1) / math.sqrt(n_rev))
+        p = p[t > since]
         if p.size < n_batches:
             raise ValueError("too few power samples after the warm-up to estimate the mean")
         batches = np.array_split(p, n_batches)

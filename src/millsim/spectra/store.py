@@ -71,6 +71,32 @@ class SpectraStore:
         self._pending = []
         self._n_pending = 0
 
+    _DATASETS = ("records", "samples", "snap_kind", "snap_component", "snap_diameter", "snap_mass", "snap_position")
+
+    def __getstate__(self):
+        """For a checkpoint: everything is written to the .partial file, which keeps what it holds now."""
+        self._flush()
+        self.f.flush()
+        state = {k: v for k, v in self.__dict__.items() if k not in ("f",) + self._DATASETS}
+        state["rows"] = {name: getattr(self, name).shape[0] for name in self._DATASETS}
+        return state
+
+    def __setstate__(self, state):
+        """Resume: reopen the .partial file and drop what was written after the checkpoint."""
+        import h5py
+
+        rows = state.pop("rows")
+        self.__dict__.update(state)
+        if not self.tmp.exists():
+            raise InputError(f"{self.tmp} is missing: the collision records of this run cannot be continued")
+        self.f = h5py.File(self.tmp, "r+")
+        for name, n in rows.items():
+            ds = self.f[name]
+            if ds.shape[0] < n:
+                raise InputError(f"{self.tmp} holds fewer {name} rows ({ds.shape[0]}) than its checkpoint ({n})")
+            ds.resize(n, axis=0)
+            setattr(self, name, ds)
+
     def add_records(self, records):
         if records.size:
             self._pending.append(records)
