@@ -2,7 +2,8 @@
 
 Runs the embedded lab ball mill case (examples/lab_ball_mill.toml: 300 mm x 50 mm slice, 8 lifters,
 30 % of 10 mm balls) through millsim.case at several speeds, and at 0.5x and 2x the Young's modulus
-at 75 % of critical, and compares the net power with Hogg-Fuerstenau (DEM charge angle), Bond/Rowland
+at 75 % of critical, and compares the net power with Hogg-Fuerstenau (DEM charge angle), Bond/Rowland,
+Morrell's C-model (net, and k P_net: what his gross power gives the charge)
 and the speed curve the literature expects (rising, a peak between 75 and 90 % of critical, falling;
 seed 002 Fig. 7a also sees the power rise again above critical).
 
@@ -23,7 +24,8 @@ import numpy as np
 
 from millsim.case import build_mill, default_case_text, load_case
 from millsim.mill import PowerLogger
-from millsim.models import bond_rowland_power, hogg_fuerstenau_power
+from millsim.models import bond_rowland_power, hogg_fuerstenau_power, morrell_charge_density, morrell_net_power
+from millsim.models.morrell import MORRELL_K
 
 OUT = Path(__file__).resolve().parent / "results"
 
@@ -41,16 +43,21 @@ def run_one(speed_pct, youngs_scale, settle, warmup, measure):
     sim.run(settle)
     model.start_rotation()
     sim.run(warmup + measure)
-    mean, se = power.mean_and_stderr(since=settle + warmup)
+    omega = abs(case.angular_speed())
+    mean, se = power.mean_and_stderr(since=settle + warmup, period=2 * math.pi / omega)
     com = np.asarray(power.com)[np.asarray(power.time) > settle + warmup].mean(axis=0)
     alpha = math.degrees(math.atan2(com[0], -com[1]))
-    omega = abs(case.angular_speed())
     mass = float(sim.state.mass.sum())
     phi = case.speed_fraction_critical()
+    # Morrell takes the share of the critical speed of the inside-liner diameter (this case uses D - d)
+    phi_d = omega / math.sqrt(2 * 9.81 / case.mill.diameter)
+    morrell = morrell_net_power(case.mill.diameter, model.length, model.ball_filling, min(phi_d, 1.5),
+                                morrell_charge_density(model.ball_filling, model.ball_filling, 7800, 7800, 0.4)).net_w
     return dict(speed_pct=speed_pct, youngs_scale=youngs_scale, net_power_w=mean, stderr_w=se,
                 com_angle_deg=alpha, time_step_s=sim.time_step, wall_s=time.perf_counter() - t0,
                 hogg_fuerstenau_w=hogg_fuerstenau_power(mass, case.mill.diameter / 2, 0.30, omega,
                                                         min(max(alpha, 0.0), 90.0)),
+                morrell_net_w=morrell, morrell_charge_w=MORRELL_K * morrell,
                 bond_rowland_w=bond_rowland_power(mass, case.mill.diameter, 0.30, phi) if phi < 1 else None)
 
 
@@ -66,7 +73,8 @@ def main(argv=None):
     for r in curve:
         print(f"{r['speed_pct']:5.0f} %Nc: {r['net_power_w']:7.2f} +/- {r['stderr_w']:.2f} W, "
               f"charge angle {r['com_angle_deg']:.1f} deg, HF {r['hogg_fuerstenau_w']:.2f} W, "
-              f"Bond {r['bond_rowland_w'] or float('nan'):.2f} W ({r['wall_s']:.0f} s)", flush=True)
+              f"Bond {r['bond_rowland_w'] or float('nan'):.2f} W, Morrell {r['morrell_net_w']:.2f} W "
+              f"(k P_net {r['morrell_charge_w']:.2f} W) ({r['wall_s']:.0f} s)", flush=True)
     stiff = [run_one(75.0, k, args.settle, args.warmup, args.measure) for k in (0.5, 2.0)]
     base = next(r for r in curve if r["speed_pct"] == 75.0) if 75.0 in speeds else run_one(75.0, 1.0, args.settle,
                                                                                           args.warmup, args.measure)
@@ -94,6 +102,8 @@ def main(argv=None):
     ax.plot(speeds, [r["hogg_fuerstenau_w"] for r in curve], "s--", label="Hogg-Fuerstenau, DEM charge angle")
     ax.plot([s for s, r in zip(speeds, curve) if r["bond_rowland_w"]],
             [r["bond_rowland_w"] for r in curve if r["bond_rowland_w"]], "^:", label="Bond/Rowland")
+    ax.plot(speeds, [r["morrell_net_w"] for r in curve], "d-.", label="Morrell C-model, net")
+    ax.plot(speeds, [r["morrell_charge_w"] for r in curve], "d:", label="Morrell, k P_net (gross - no-load)")
     ax.set(xlabel="speed (% of critical)", ylabel="net power of the 50 mm slice (W)",
            title="lab ball mill: power against speed")
     ax.legend()

@@ -329,8 +329,9 @@ def _write_results(state):
         ("net power (whole mill)", f"{summary['net_power_kw']:.3g} +/- {summary['net_power_kw_stderr']:.2g} kW"),
         ("toe / shoulder", f"{math.degrees(toe):.0f} / {math.degrees(shoulder):.0f} deg (ccw from horizontal); "
                            f"Morrell {checks['morrell_toe_deg']:.0f} / {checks['morrell_shoulder_deg']:.0f}"),
-        ("Morrell C-model net", f"{checks['morrell_net_kw']:.3g} kW (DEM / Morrell = "
-                                f"{checks['dem_over_morrell']:.3f}); gross {checks['morrell_gross_kw']:.3g} kW"),
+        ("Morrell C-model", f"net {checks['morrell_net_kw']:.3g} kW, to the charge (k P_net) "
+                            f"{checks['morrell_charge_power_kw']:.3g} kW, gross {checks['morrell_gross_kw']:.3g} kW; "
+                            f"DEM / k P_net = {checks['dem_over_morrell_charge_power']:.3f}"),
         *([("Austin SAG", f"{checks['austin_sag_kw']:.3g} kW")] if "austin_sag_kw" in checks else []),
         *([("Austin ball mill", f"{checks['austin_ball_mill_kw']:.3g} kW")] if "austin_ball_mill_kw" in checks
           else []),
@@ -395,6 +396,7 @@ def _cross_checks(case, model, shape, omega, dem_kw):
         morrell_net_power,
         morrell_no_load_power,
     )
+    from millsim.models.morrell import MORRELL_K
 
     mill, charge = case.mill, case.charge
     st = model.sim.state
@@ -429,6 +431,9 @@ def _cross_checks(case, model, shape, omega, dem_kw):
            "morrell_no_load_kw": no_load / 1000.0,
            "morrell_gross_kw": morrell_gross_power(whole.net_w, no_load) / 1000.0,
            "dem_over_morrell": dem_kw / (compare / 1000.0),
+           # what Morrell's gross power gives the charge: P_gross - P_no-load = k P_net (k = 1.26)
+           "morrell_charge_power_kw": MORRELL_K * compare / 1000.0,
+           "dem_over_morrell_charge_power": dem_kw / (MORRELL_K * compare / 1000.0),
            "dem_compared_with": "morrell_net_kw" if simulated_cones else "morrell_belly_kw"}
     if phi < 1.0:
         if j_o > 0:

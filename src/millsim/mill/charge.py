@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
 from millsim._validation import InputError
 
@@ -65,12 +66,40 @@ def rock_sizes_equal_mass_per_log_size(solid_volume, smallest, largest, rng):
     return sizes[: np.searchsorted(cum, solid_volume) + 1]
 
 
-def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_rounds=2000):
+def _segment_share(h):
+    """Share of a unit disc below the level h - 1 (h in [0, 2] from the bottom): (acos(1-h) - (1-h) sqrt(2h-h^2)) / pi."""
+    c = 1.0 - h
+    return (math.acos(c) - c * math.sqrt(max(0.0, 1.0 - c * c))) / math.pi
+
+
+def _points_in_disc_below(rho_max, y_top, rng, max_tries=64):
+    """One uniform point per body in the disc |(x, y)| <= rho_max[i] with y <= y_top[i] (rejection in the bounding box)."""
+    n = rho_max.size
+    top = np.clip(y_top, -rho_max, rho_max)
+    out = np.zeros((n, 2))
+    todo = np.arange(n)
+    for _ in range(max_tries):
+        x = rho_max[todo] * (2.0 * rng.random(todo.size) - 1.0)
+        y = -rho_max[todo] + (top[todo] + rho_max[todo]) * rng.random(todo.size)
+        inside = x * x + y * y <= rho_max[todo] ** 2
+        out[todo[inside]] = np.c_[x[inside], y[inside]]
+        todo = todo[~inside]
+        if not todo.size:
+            break
+    out[todo] = np.c_[np.zeros(todo.size), -rho_max[todo]]  # a sliver of room only: the lowest point
+    return out
+
+
+def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_rounds=2000, loose_packing=0.3):
     """Non-overlapping random positions (x, y, z) inside radius ``r_inner`` of the z axis, largest first.
 
     Candidates are drawn in batches of similar size and checked against everything placed so far
     with a k-d tree (scipy), then greedily among themselves; rejected bodies are drawn again. With ``periodic`` z
     wraps over [0, length), otherwise bodies stay within [r, length - r].
+    The bodies start low in the drum, below a level y_cap that leaves room for them at a solids
+    fraction ``loose_packing`` (raised by R/20 whenever fewer than 2 % of a round's candidates fit), so
+    that they settle from a small height: in a 10 m mill a ball dropped from the top would land at
+    14 m/s.
     """
     from scipy.spatial import cKDTree
 
@@ -81,6 +110,10 @@ def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_ro
     out = np.zeros((diam.size, 3))
     todo = list(order)
     shifts = [0.0, length, -length] if periodic else [0.0]
+    solid = float(np.sum(math.pi * diam**3 / 6.0))
+    target = min(1.0, solid / (loose_packing * math.pi * r_inner**2 * length))  # share of the disc to fill
+    # the level whose circular segment below holds that share: A(h) / (pi R^2) with h = 1 + y / R
+    y_cap = r_inner * (brentq(lambda h: _segment_share(h) - target, 0.0, 2.0) - 1.0) if target < 1 else r_inner
     for _ in range(max_rounds):
         if not todo:
             return out
@@ -89,10 +122,9 @@ def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_ro
         sizes_left = diam[np.array(todo[:batch])]
         idx = np.array(todo[:max(1, int(np.count_nonzero(sizes_left >= 0.7 * sizes_left[0])))])
         r = diam[idx] / 2
-        rho = (r_inner - r) * np.sqrt(rng.random(idx.size))
-        phi = 2 * np.pi * rng.random(idx.size)
+        xy = _points_in_disc_below(r_inner - r, y_cap - r, rng)
         z = length * rng.random(idx.size) if periodic else r + (length - 2 * r) * rng.random(idx.size)
-        cand = np.c_[rho * np.cos(phi), rho * np.sin(phi), z]
+        cand = np.c_[xy, z]
         ok = np.ones(idx.size, bool)
         if placed_r.size:
             images = np.vstack([placed_pos + [0, 0, s] for s in shifts])
@@ -117,6 +149,8 @@ def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_ro
                 if np.linalg.norm(sub_img[a_] - sub_img[b_]) < r[alive[a0]] + r[alive[b0]]:
                     dropped[max(a0, b0)] = True
         keep = np.array(alive[~dropped], int)
+        if keep.size < 0.02 * idx.size:
+            y_cap = min(r_inner, y_cap + 0.05 * r_inner)
         out[idx[keep]] = cand[keep]
         placed_pos = np.vstack([placed_pos, cand[keep]])
         placed_r = np.concatenate([placed_r, r[keep]])

@@ -22,6 +22,7 @@ from millsim._validation import InputError, require_nonnegative, require_positiv
 G = 9.81
 WATER_DENSITY = 1000.0  # kg/m3
 GRATE_SLURRY_TOE = 3.395  # rad: Morrell's slurry toe of grate-discharge mills
+MORRELL_K = 1.26  # Morrell's lumped factor from net to gross power (industrial mills)
 
 
 def morrell_charge_angles(total_filling, speed_fraction_critical):
@@ -195,7 +196,7 @@ def morrell_no_load_power(diameter, belly_length, speed_fraction_critical, cone_
     return 1000.0 * 1.68 * diameter**2.05 * (speed_fraction_critical * (0.667 * cone_length + belly_length)) ** 0.82
 
 
-def morrell_gross_power(net_w, no_load_w, k=1.26):
+def morrell_gross_power(net_w, no_load_w, k=MORRELL_K):
     """Gross (motor input) power (W), Morrell (1996): P_gross = P_no-load + k P_net, k = 1.26 (heat losses
     and the unmodelled share of the charge's motion, fitted to industrial mills)."""
     require_nonnegative("net_w", net_w)
