@@ -147,7 +147,7 @@ def _advance_run(state, stop_at=None):
                 if state.phase == 0:
                     state.steps_left = int(round(rs.settle / dt))
                 elif state.phase == 1:
-                    model.start_rotation()
+                    model.start_rotation(case.spin_up_time())
                     state.rotation_started_at = sim.time
                     auto = rs.warmup == "auto"
                     state.steps_left = int(round((rs.warmup_max if auto else rs.warmup) / dt))
@@ -186,8 +186,8 @@ def _advance_run(state, stop_at=None):
                     raise typer.Exit(code=2) from None
                 state.steps_left -= n
                 if state.phase == 1 and rs.warmup == "auto" and warmed_up(
-                        state.power.time, state.power.com, state.power.power_w, state.rotation_started_at,
-                        state.period / 2, 0.01 * case.mill.diameter):
+                        state.power.time, state.power.com, state.power.power_w,
+                        state.rotation_started_at + case.spin_up_time(), state.period / 2, 0.01 * case.mill.diameter):
                     state.steps_left = 0
                 rate = (sim.step - s0) / max(time.perf_counter() - t0, 1e-9)
                 progress.update(task, completed=sim.time,

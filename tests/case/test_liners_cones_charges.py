@@ -118,3 +118,17 @@ def test_auto_warmup_and_drive_losses_are_read_and_checked():
         load_case(text.replace('warmup_max = "3 s"', 'warmup_max = "5 s"'))
     with pytest.raises(InputError, match="drive.losses.motor"):
         load_case(text.replace("motor = 0.085", "motor = 1.5"))
+
+
+def test_spin_up_is_a_quarter_revolution_unless_given_and_never_outlasts_the_warmup():
+    case = load_case(default_case_text())
+    assert case.run.spin_up == "auto"
+    assert case.spin_up_time() == pytest.approx(0.25 * 2 * math.pi / abs(case.angular_speed()), rel=1e-12)
+    given = load_case(default_case_text().replace('settle = "0.4 s"', 'settle = "0.4 s"\nspin_up = "0.8 s"'))
+    assert given.spin_up_time() == pytest.approx(0.8) and load_case(given.resolved_toml()) == given
+    short = default_case_text().replace('warmup = "auto"', 'warmup = "0.1 s"')
+    assert load_case(short).spin_up_time() == pytest.approx(0.1)  # auto: cut to the warm-up
+    with pytest.raises(InputError, match="run.spin_up = 0.8 s must not exceed run.warmup = 0.1 s"):
+        load_case(short.replace('settle = "0.4 s"', 'settle = "0.4 s"\nspin_up = "0.8 s"'))
+    with pytest.raises(InputError, match="run.spin_up"):
+        load_case(default_case_text().replace('settle = "0.4 s"', 'settle = "0.4 s"\nspin_up = "-1 s"'))

@@ -218,3 +218,24 @@ def test_power_is_averaged_over_whole_revolutions():
     mean, se = log.mean_and_stderr(since=0.0, period=period)
     assert mean == pytest.approx(10.0, abs=1e-9) and se < 1e-9  # four whole revolutions, 0.25 s left out
     assert abs(np.mean(log.power_w) - 10.0) > 0.1
+
+
+def test_spin_up_ramps_the_drum_speed_linearly_and_then_lets_go():
+    """omega(t) = omega_final min(1, t / T): half speed at T/2 (within the ramp's 1/100 steps), full at T,
+    and the ramp detaches itself."""
+    from millsim.case import build_mill, default_case
+    from millsim.mill.drum import DrumSpinUp
+
+    model = build_mill(default_case())
+    sim, omega, ramp_s = model.sim, model.angular_speed, 0.2
+    t0 = sim.time
+    model.start_rotation(ramp_s)
+    sim.run(0.1)
+    for w in model.drum_walls:
+        assert sim.wall_rotation(w)[1] == pytest.approx(0.5 * omega, rel=0.02)
+    sim.run(0.15)
+    assert all(sim.wall_rotation(w)[1] == pytest.approx(omega, rel=1e-12) for w in model.drum_walls)
+    assert not any(isinstance(lg.callback, DrumSpinUp) for lg in sim.loggers)
+    assert DrumSpinUp([0], 2.0, 0.5, t0).speed_at(t0 + 0.125) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="duration"):
+        DrumSpinUp([0], 2.0, 0.0, 0.0)

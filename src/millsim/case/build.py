@@ -36,7 +36,15 @@ class MillModel:
         which are simulated whole)."""
         return self.case.mill.length / self.length
 
-    def start_rotation(self):
+    def start_rotation(self, spin_up=0.0):
+        """Turn the drum walls at the case's speed, at once or ramped up linearly over ``spin_up`` (s)."""
+        if spin_up > 0:
+            from millsim.mill.drum import DrumSpinUp
+
+            ramp = DrumSpinUp(self.drum_walls, self.angular_speed, spin_up, self.sim.time)
+            ramp(self.sim)
+            self.sim.attach(ramp, every=spin_up / 100)
+            return
         for w in self.drum_walls:
             self.sim.set_wall_angular_speed(w, self.angular_speed)
 

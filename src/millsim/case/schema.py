@@ -247,6 +247,9 @@ class Run(_Section):
                                                      "(at most warmup_max)")
     warmup_max: Time = Field("6 s", description="longest automatic warm-up")
     settle: Time = Field("0.2 s", description="settling at rest before the mill starts")
+    spin_up: TimeOrAuto = Field("auto", description="the drum's speed ramps up linearly from rest over this long, "
+                                                    "part of the warm-up; 0 s: full speed at once; \"auto\": a "
+                                                    "quarter of a revolution, at most the warm-up")
     power_every: Time = Field("0.02 s", description="interval of the power trace")
     vtk_every: Time | None = Field("0.1 s", description="ParaView frames every this long; 0 s: no frames",
                                    json_schema_extra={"unit": "s"})
@@ -261,6 +264,13 @@ class Run(_Section):
     def _check(self):
         self._require("run", positive=("simulated", "power_every", "checkpoint_every", "warmup_max"),
                       nonnegative=("settle", "vtk_every"))
+        longest = self.warmup_max if self.warmup == "auto" else self.warmup
+        if self.spin_up != "auto":
+            self._require("run", nonnegative=("spin_up",))
+        if self.spin_up != "auto" and isinstance(longest, float) and self.spin_up > longest:
+            raise ValueError(f"run.spin_up = {self.spin_up:g} s must not exceed run."
+                             f"{'warmup_max' if self.warmup == 'auto' else 'warmup'} = {longest:g} s: "
+                             f"nothing is collected before the drum is at speed")
         if self.warmup == "auto":
             if not self.simulated > self.warmup_max:
                 raise ValueError(f"run.simulated = {self.simulated:g} s must exceed run.warmup_max = "
@@ -363,6 +373,14 @@ class Case(_Section):
     def speed_fraction_critical(self):
         kind, value = parse_speed("operation.speed", self.operation.speed)
         return value if kind == "fraction" else value / self.critical_speed_rpm()
+
+    def spin_up_time(self):
+        """The drum's spin-up (s): run.spin_up, or for "auto" a quarter revolution, at most the (longest) warm-up."""
+        rs = self.run
+        if rs.spin_up != "auto":
+            return rs.spin_up
+        longest = rs.warmup_max if rs.warmup == "auto" else rs.warmup
+        return min(0.25 * 2 * math.pi / abs(self.angular_speed()), longest)
 
     def angular_speed(self):
         """Signed angular speed about +z, rad/s (counter-clockwise positive)."""

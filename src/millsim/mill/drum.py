@@ -116,6 +116,31 @@ class DrumSlice:
         sim.set_wall_angular_speed(0, self.angular_speed)
 
 
+class DrumSpinUp:
+    """A linear ramp of the drum's speed from rest, omega(t) = omega_final min(1, (t - t0) / T) (rad/s).
+
+    A logger: attach it every T/100 or so; it sets the speed of the drum walls and detaches itself at
+    full speed. Mills, and DEM runs of large ones, start this way: a liner started at full speed hits
+    the settled charge at omega R (5 m/s in a 10 m mill) and presses small rocks into the lifters.
+    """
+
+    def __init__(self, walls, angular_speed, duration, start_time):
+        if not duration > 0:
+            raise ValueError(f"duration = {duration!r}: a spin-up must last > 0 s")
+        self.walls, self.angular_speed = list(walls), float(angular_speed)
+        self.duration, self.start_time = float(duration), float(start_time)
+
+    def speed_at(self, t):
+        return self.angular_speed * min(1.0, max(0.0, (t - self.start_time) / self.duration))
+
+    def __call__(self, sim):
+        omega = self.speed_at(sim.time)
+        for w in self.walls:
+            sim.set_wall_angular_speed(w, omega)
+        if omega == self.angular_speed:
+            sim.detach(self)
+
+
 class PowerLogger:
     """Net power drawn by the liner, P = -T_z omega (W), sampled as the mean over each logging interval.
 
