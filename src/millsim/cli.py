@@ -21,6 +21,7 @@ import millsim
 
 app = typer.Typer(add_completion=False, help="millsim: DEM, energy spectra and breakage for tumbling mills.")
 console = Console()
+_LOG_LINE_EVERY_S = 60.0  # wall seconds between plain progress lines when the output is not a terminal
 
 
 def _write_text_atomic(path: Path, text: str):
@@ -137,7 +138,7 @@ def _advance_run(state, stop_at=None):
     case, model, rs = state.case, state.model, state.case.run
     sim, output = model.sim, state.output
     can_checkpoint = rs.checkpoint_every is not None
-    t_wall = time.perf_counter()
+    t_wall = last_line = time.perf_counter()
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
                   TimeRemainingColumn(), console=console, transient=False) as progress:
         task = progress.add_task("simulating", total=rs.settle + rs.simulated, info="", completed=sim.time)
@@ -189,9 +190,16 @@ def _advance_run(state, stop_at=None):
                         state.power.time, state.power.com, state.power.power_w,
                         state.rotation_started_at + case.spin_up_time(), state.period / 2, 0.01 * case.mill.diameter):
                     state.steps_left = 0
+                    state.warmup_steady = True
                 rate = (sim.step - s0) / max(time.perf_counter() - t0, 1e-9)
-                progress.update(task, completed=sim.time,
-                                info=f"t = {sim.time:.2f} s, {rate:,.0f} steps/s, {len(sim.events):,} collisions")
+                info = f"t = {sim.time:.2f} s, {rate:,.0f} steps/s, {len(sim.events):,} collisions"
+                progress.update(task, completed=sim.time, info=info)
+                if not console.is_terminal and time.perf_counter() - last_line >= _LOG_LINE_EVERY_S:
+                    # a log file (nohup, a batch queue) gets no live bar: a plain line a minute instead
+                    left = (rs.settle + rs.simulated - sim.time) / max(rate * sim.time_step, 1e-12)
+                    console.print(f"{info}, of {rs.settle + rs.simulated:g} s; about {left / 60:.0f} min left",
+                                  soft_wrap=True)
+                    last_line = time.perf_counter()
                 due = can_checkpoint and sim.time >= state.next_checkpoint - 1e-12
                 stop = stop_at is not None and sim.time >= stop_at - 1e-12
                 if due or (stop and can_checkpoint):
@@ -219,8 +227,9 @@ def _plan_recording(state):
     left = rs.simulated - state.warmup_s
     state.n_rev, state.batch = int(left / state.period + 1e-9), state.period
     if state.warmup_s is not None and rs.warmup == "auto":
-        console.print(f"warm-up: steady after {state.warmup_s:.2f} s of rotation"
-                      + ("" if state.warmup_s < rs.warmup_max - 1e-9 else " (warmup_max reached: not steady yet)"))
+        console.print(f"warm-up: steady after {state.warmup_s:.2f} s of rotation" if state.warmup_steady else
+                      f"[yellow]warm-up[/]: not steady after {state.warmup_s:.2f} s of rotation (run.warmup_max); "
+                      f"collecting from here anyway")
     if state.n_rev < 1:
         # a quick look: one batch of what there is, said plainly
         state.batch, state.n_rev = left, 1
@@ -287,7 +296,7 @@ def _write_results(state):
         "simulated_s": rs.simulated,
         "warmup_s": state.warmup_s,
         "warmup": "auto" if rs.warmup == "auto" else "fixed",
-        "warmup_reached_steady": None if rs.warmup != "auto" else bool(state.warmup_s < rs.warmup_max - 1e-9),
+        "warmup_reached_steady": None if rs.warmup != "auto" else state.warmup_steady,
         "wall_s": wall,
         "speed_fraction_critical": phi,
         "steady_state_at_s": steady_at,
@@ -373,6 +382,7 @@ class _RunState:
     batch: float = 0.0
     rotation_started_at: float | None = None
     warmup_s: float | None = None
+    warmup_steady: bool = False  # the automatic warm-up ended because the mill was steady (not at warmup_max)
     velocity: object = None
     phase: int = 0  # 0 settle, 1 warm-up, 2 recording, 3 tail, 4 done
     steps_left: int | None = None

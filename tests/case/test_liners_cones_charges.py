@@ -132,3 +132,21 @@ def test_spin_up_is_a_quarter_revolution_unless_given_and_never_outlasts_the_war
         load_case(short.replace('settle = "0.4 s"', 'settle = "0.4 s"\nspin_up = "0.8 s"'))
     with pytest.raises(InputError, match="run.spin_up"):
         load_case(default_case_text().replace('settle = "0.4 s"', 'settle = "0.4 s"\nspin_up = "-1 s"'))
+
+
+def test_characteristic_velocity_reaches_the_engine_and_sets_the_linear_stiffness():
+    """LIGGGHTS' hooke stiffness grows as V^(2/5): 10 m/s instead of 1 m/s stiffens the contact 10^0.4 = 2.51 times
+    and shortens the recommended time step by its square root, 1.585."""
+    base = default_case_text().replace('normal = "hertz"', 'normal = "hysteretic"')
+    fast = base.replace('normal = "hysteretic"', 'normal = "hysteretic"\ncharacteristic_velocity = "10 m/s"')
+    case = load_case(fast)
+    assert case.contact_model.characteristic_velocity == pytest.approx(10.0)
+    assert load_case(case.resolved_toml()) == case
+    slow_sim, fast_sim = build_mill(load_case(base)).sim, build_mill(case).sim
+    assert fast_sim.contact.characteristic_velocity == pytest.approx(10.0)
+    ratio = slow_sim.stability_time_step() / fast_sim.stability_time_step()
+    assert ratio == pytest.approx(10**0.2, rel=1e-9)
+    with pytest.raises(InputError, match="contact_model.characteristic_velocity"):
+        load_case(base.replace('normal = "hysteretic"', 'normal = "hysteretic"\ncharacteristic_velocity = "0 m/s"'))
+    with pytest.raises(InputError, match="characteristic_velocity"):
+        load_case(base.replace('normal = "hysteretic"', 'normal = "hysteretic"\ncharacteristic_velocity = "10 mm"'))

@@ -1,5 +1,6 @@
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -34,10 +35,15 @@ def test_bad_mill_input_names_the_field(kwargs, field):
         DrumSlice(**kwargs)
 
 
-def test_millsim_run_writes_summary_and_figures(tmp_path):
+def test_millsim_run_writes_summary_and_figures(tmp_path, monkeypatch):
+    import millsim.cli
+
+    monkeypatch.setattr(millsim.cli, "_LOG_LINE_EVERY_S", 0.0)  # a plain progress line at every chunk
     out = tmp_path / "res"
     result = CliRunner().invoke(app, ["run", "--output", str(out), "--simulated", "0.8", "--warmup", "0.3"])
     assert result.exit_code == 0, result.output
+    # not a terminal: plain progress lines, the last one at the end of the run
+    assert re.search(r"t = 1\.20 s, [\d,]+ steps/s, [\d,]+ collisions, of 1\.2 s; about 0 min left", result.output)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["n_particles"] == 1215 and summary["seed"] == 12345
     # a lifted charge at 75 % of critical draws power: tens of watts for this slice
@@ -87,6 +93,21 @@ def test_an_automatic_warmup_ends_when_the_mill_is_steady(tmp_path):
     assert summary["warmup"] == "auto" and 1.5 < summary["warmup_s"] < 2.5 and summary["warmup_reached_steady"]
     assert "warm-up: steady after" in result.output
     assert summary["drive_input_power_kw"] == pytest.approx(summary["net_power_kw"] / (0.915 * 0.98), rel=1e-12)
+
+
+def test_an_automatic_warmup_that_runs_out_says_so(tmp_path):
+    """Three steady half-revolution windows need 1.5 s here: a 0.6 s cap cannot be steady."""
+    from millsim.case import default_case_text
+
+    case = tmp_path / "short.toml"
+    case.write_text(default_case_text().replace('simulated = "4.6 s"', 'simulated = "0.9 s"')
+                    .replace('warmup_max = "2.5 s"', 'warmup_max = "0.6 s"'))
+    out = tmp_path / "res"
+    result = CliRunner().invoke(app, ["run", str(case), "--output", str(out), "--vtk-every", "0"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["warmup_reached_steady"] is False and summary["warmup_s"] == pytest.approx(0.6, abs=1e-3)
+    assert "not steady after 0.60 s of rotation" in result.output
 
 
 def test_millsim_spectra_recomputes_from_recorded_events(tmp_path):

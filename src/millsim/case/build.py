@@ -82,7 +82,9 @@ def build_mill(case: Case) -> MillModel:
     for p in case.contacts:
         mats.set_pair(p.pair[0], p.pair[1], p.restitution, p.friction, p.rolling_friction)
     cm = case.contact_model
-    sim = Simulation(mats, ContactModel(cm.normal, rolling=cm.rolling, damping=cm.damping), gravity=(0.0, -G, 0.0),
+    contact = ContactModel(cm.normal, rolling=cm.rolling, damping=cm.damping,
+                           characteristic_velocity=cm.characteristic_velocity)
+    sim = Simulation(mats, contact, gravity=(0.0, -G, 0.0),
                      periodic_z=(0.0, length) if periodic else None, time_step_fraction=case.run.time_step_fraction)
     drum = []
     z0 = mill.cone_length if mill.has_cones and not periodic else 0.0

@@ -43,6 +43,7 @@ Length = _quantity("m")
 Time = _quantity("s")
 Density = _quantity("kg/m3")
 Pressure = _quantity("Pa")
+Velocity = _quantity("m/s")
 TimeOrAuto = _time_or_auto()
 
 
@@ -238,6 +239,16 @@ class ContactModelSpec(_Section):
     normal: Literal["hertz", "linear", "hysteretic"] = "hertz"
     rolling: Literal["none", "cdt", "epsd", "epsd2"] = "epsd2"
     damping: Literal["exact", "liggghts"] = "exact"
+    characteristic_velocity: Velocity = Field("1 m/s", description="linear and hysteretic laws: the impact speed "
+                                                                  "at which the stiffness taken from the moduli "
+                                                                  "gives Hertz's overlap (LIGGGHTS' "
+                                                                  "characteristicVelocity); the impact speeds "
+                                                                  "of the mill, a few m/s in a large one")
+
+    @model_validator(mode="after")
+    def _check(self):
+        self._require("contact_model", positive=("characteristic_velocity",))
+        return self
 
 
 class Run(_Section):
