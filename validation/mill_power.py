@@ -51,8 +51,9 @@ def run_one(speed_pct, youngs_scale, settle, warmup, measure):
     phi = case.speed_fraction_critical()
     # Morrell takes the share of the critical speed of the inside-liner diameter (this case uses D - d)
     phi_d = omega / math.sqrt(2 * 9.81 / case.mill.diameter)
-    morrell = morrell_net_power(case.mill.diameter, model.length, model.ball_filling, min(phi_d, 1.5),
-                                morrell_charge_density(model.ball_filling, model.ball_filling, 7800, 7800, 0.4)).net_w
+    rho_b = case.materials[case.charge.ball_material].density
+    rho_c = morrell_charge_density(model.ball_filling, model.ball_filling, rho_b, rho_b, case.charge.porosity)
+    morrell = morrell_net_power(case.mill.diameter, model.length, model.ball_filling, min(phi_d, 1.5), rho_c).net_w
     return dict(speed_pct=speed_pct, youngs_scale=youngs_scale, net_power_w=mean, stderr_w=se,
                 com_angle_deg=alpha, time_step_s=sim.time_step, wall_s=time.perf_counter() - t0,
                 hogg_fuerstenau_w=hogg_fuerstenau_power(mass, case.mill.diameter / 2, 0.30, omega,

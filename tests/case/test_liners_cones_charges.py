@@ -150,3 +150,5 @@ def test_characteristic_velocity_reaches_the_engine_and_sets_the_linear_stiffnes
         load_case(base.replace('normal = "hysteretic"', 'normal = "hysteretic"\ncharacteristic_velocity = "0 m/s"'))
     with pytest.raises(InputError, match="characteristic_velocity"):
         load_case(base.replace('normal = "hysteretic"', 'normal = "hysteretic"\ncharacteristic_velocity = "10 mm"'))
+    with pytest.raises(InputError, match=r"characteristic_velocity = 1e\+09 m/s is invalid: it must lie in \(0, 100\]"):
+        load_case(base.replace('normal = "hysteretic"', 'normal = "hysteretic"\ncharacteristic_velocity = "1e9 m/s"'))

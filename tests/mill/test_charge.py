@@ -6,14 +6,13 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from millsim.mill.charge import _segment_share, place_randomly
+from millsim.mill.charge import place_randomly
 
 
-def test_segment_share_is_the_circular_segment_area():
-    # a half disc below the centre; a quarter-height segment: (acos(0.5) - 0.5 sqrt(0.75)) / pi
-    assert _segment_share(1.0) == pytest.approx(0.5, rel=1e-12)
-    assert _segment_share(0.5) == pytest.approx((math.acos(0.5) - 0.5 * math.sqrt(0.75)) / math.pi, rel=1e-12)
-    assert _segment_share(0.0) == 0.0 and _segment_share(2.0) == pytest.approx(1.0, rel=1e-12)
+def _segment_share(h):
+    """Share of a unit disc below the level h - 1 (h in [0, 2] from the bottom): (acos(1-h) - (1-h) sqrt(2h-h^2)) / pi."""
+    c = 1.0 - h
+    return (math.acos(c) - c * math.sqrt(max(0.0, 1.0 - c * c))) / math.pi
 
 
 def _check_no_overlap(pos, r, length):
@@ -60,5 +59,7 @@ def test_a_charge_that_does_not_fit_loosely_raises_its_level_until_it_fits():
     assert n == 1215
     assert np.all(np.hypot(pos[:, 0], pos[:, 1]) <= r_inner - 0.005 + 1e-12)
     _check_no_overlap(pos, d / 2, length)
+    with pytest.raises(ValueError, match="loose_packing"):
+        place_randomly(d, r_inner, length, rng, loose_packing=0.0)
     # still weighted to the bottom: a uniform placement in the disc would centre on y = 0
     assert pos[:, 1].mean() < -0.1 * r_inner

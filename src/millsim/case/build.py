@@ -12,6 +12,7 @@ from millsim.case.schema import G, Case
 from millsim.dem import ContactModel, Materials, Plane, Rotation, Simulation, TriangleMesh
 from millsim.geometry import cone_end_mesh, lifter_liner_profile, profile_mesh, wave_liner_profile
 from millsim.mill.charge import ball_counts, bed_solid_volume, place_randomly, rock_sizes_equal_mass_per_log_size
+from millsim.mill.drum import DrumSpinUp
 
 
 @dataclass
@@ -39,8 +40,6 @@ class MillModel:
     def start_rotation(self, spin_up=0.0):
         """Turn the drum walls at the case's speed, at once or ramped up linearly over ``spin_up`` (s)."""
         if spin_up > 0:
-            from millsim.mill.drum import DrumSpinUp
-
             ramp = DrumSpinUp(self.drum_walls, self.angular_speed, spin_up, self.sim.time)
             ramp(self.sim)
             self.sim.attach(ramp, every=spin_up / 100)

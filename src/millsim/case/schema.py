@@ -247,7 +247,10 @@ class ContactModelSpec(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        self._require("contact_model", positive=("characteristic_velocity",))
+        v = self.characteristic_velocity
+        if not (math.isfinite(v) and 0 < v <= 100.0):
+            raise ValueError(f"contact_model.characteristic_velocity = {v:g} m/s is invalid: it must lie in (0, 100] "
+                             f"m/s (impact speeds in mills are a few m/s, about 15 in the largest)")
         return self
 
 
@@ -271,17 +274,21 @@ class Run(_Section):
     time_step_fraction: float = Field(0.2, gt=0.0, le=1.0, description="of the Rayleigh time (Hertz)")
     seed: int = Field(12345, ge=0)
 
+    @property
+    def longest_warmup(self):
+        """The warm-up (s), or for an automatic one its cap warmup_max."""
+        return self.warmup_max if self.warmup == "auto" else self.warmup
+
     @model_validator(mode="after")
     def _check(self):
         self._require("run", positive=("simulated", "power_every", "checkpoint_every", "warmup_max"),
                       nonnegative=("settle", "vtk_every"))
-        longest = self.warmup_max if self.warmup == "auto" else self.warmup
         if self.spin_up != "auto":
             self._require("run", nonnegative=("spin_up",))
-        if self.spin_up != "auto" and isinstance(longest, float) and self.spin_up > longest:
-            raise ValueError(f"run.spin_up = {self.spin_up:g} s must not exceed run."
-                             f"{'warmup_max' if self.warmup == 'auto' else 'warmup'} = {longest:g} s: "
-                             f"nothing is collected before the drum is at speed")
+            if self.spin_up > self.longest_warmup:
+                raise ValueError(f"run.spin_up = {self.spin_up:g} s must not exceed run."
+                                 f"{'warmup_max' if self.warmup == 'auto' else 'warmup'} = {self.longest_warmup:g} s: "
+                                 f"nothing is collected before the drum is at speed")
         if self.warmup == "auto":
             if not self.simulated > self.warmup_max:
                 raise ValueError(f"run.simulated = {self.simulated:g} s must exceed run.warmup_max = "
@@ -390,8 +397,7 @@ class Case(_Section):
         rs = self.run
         if rs.spin_up != "auto":
             return rs.spin_up
-        longest = rs.warmup_max if rs.warmup == "auto" else rs.warmup
-        return min(0.25 * 2 * math.pi / abs(self.angular_speed()), longest)
+        return min(0.25 * 2 * math.pi / abs(self.angular_speed()), rs.longest_warmup)
 
     def angular_speed(self):
         """Signed angular speed about +z, rad/s (counter-clockwise positive)."""

@@ -466,6 +466,10 @@ class Simulation:
         zlo, zhi = self.periodic_z or (0.0, 0.0)
         done_total = 0
         overflow = np.zeros(2, np.int64)
+        # the step leaves the per-chunk force buffers zero (reduce_buffers); a state restored from elsewhere
+        # (an older checkpoint) may not have, so they are cleared once per call, not per step
+        self._force_buf.fill(0.0)
+        self._torque_buf.fill(0.0)
         while done_total < n_steps:
             done, reason, n_ev = run_block(
                 n_steps - done_total, self.step, self.time_step, self.time, self.skin, self.gravity, st.position,

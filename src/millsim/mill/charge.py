@@ -7,7 +7,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from millsim._validation import InputError
+from millsim._validation import InputError, require_range
 
 
 def bed_solid_volume(filling, porosity, diameter, length):
@@ -67,7 +67,12 @@ def rock_sizes_equal_mass_per_log_size(solid_volume, smallest, largest, rng):
 
 
 def _segment_share(h):
-    """Share of a unit disc below the level h - 1 (h in [0, 2] from the bottom): (acos(1-h) - (1-h) sqrt(2h-h^2)) / pi."""
+    """Share of a unit disc below the level h - 1 (h in [0, 2] from the bottom): (acos(1-h) - (1-h) sqrt(2h-h^2)) / pi.
+
+    The same circular-segment law as models.power.segment_half_angle, in the height: kept as it was so
+    that the example runs recorded in VALIDATION.md replay bit for bit (a root found another way moves
+    the first candidates by 1e-13 m, and the charge's chaotic motion does the rest).
+    """
     c = 1.0 - h
     return (math.acos(c) - c * math.sqrt(max(0.0, 1.0 - c * c))) / math.pi
 
@@ -103,6 +108,7 @@ def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_ro
     """
     from scipy.spatial import cKDTree
 
+    require_range("loose_packing", loose_packing, 0.0, 1.0, low_open=True)
     diam = np.asarray(diam, float)
     order = np.argsort(-diam)
     placed_pos = np.zeros((0, 3))

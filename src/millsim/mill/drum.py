@@ -125,8 +125,7 @@ class DrumSpinUp:
     """
 
     def __init__(self, walls, angular_speed, duration, start_time):
-        if not duration > 0:
-            raise ValueError(f"duration = {duration!r}: a spin-up must last > 0 s")
+        require_positive("duration", duration)
         self.walls, self.angular_speed = list(walls), float(angular_speed)
         self.duration, self.start_time = float(duration), float(start_time)
 
