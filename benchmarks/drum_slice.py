@@ -154,7 +154,7 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
                 particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
                 bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
                 threads=sim._n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
-                wall_contacts_dropped=sim.wall_contact_overflow, pair_contacts_dropped=sim.pair_contacts_dropped,
+                wall_contacts_dropped=sim.wall_contact_overflow, pair_contacts_dropped=sim.pair_contacts_dropped, event_full_scans=sim.event_full_scans,
                 wall_contacts_lost=sim.wall_contacts_lost, skin_m=sim.skin, max_overlap_fraction=max_overlap(sim),
                 setup_s=build_s)
 

@@ -98,3 +98,30 @@ def test_a_small_event_buffer_loses_no_event_and_no_energy():
         assert sim.events.dissipated_energy + sim.contact_work_in_progress() == pytest.approx(loss, rel=0.005)
         results.append(len(sim.events))
     assert results[0] > 100
+
+
+@pytest.mark.parametrize("target", ["sphere", "plane"])
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_one_impact_at_the_default_time_step_dissipates_what_its_events_say(target, mu):
+    # 0.2 of the Rayleigh time (about 15 steps per contact): the events' work is the integrator's
+    # own, from the gap before the first touching step to the gap after the last one
+    from millsim.dem import Plane
+
+    sim = make_sim(steel(e=0.6, mu=mu, mur=0.02), "hertz", rolling="epsd2")
+    n = 20
+    x = np.arange(n) * 4 * R
+    if target == "plane":
+        sim.add_wall(Plane([0, 0, 0], [0, 0, 1], "wall"))
+        pos = np.column_stack([x, np.zeros(n), np.full(n, 1.2 * R)])
+        vel = np.tile([0.4 if mu else 0.0, 0, -0.5], (n, 1))
+    else:
+        pos = np.vstack([np.column_stack([x, np.zeros(n), np.zeros(n)]),
+                         np.column_stack([x + 0.3 * R * (mu > 0), np.zeros(n), np.full(n, 2.2 * R)])])
+        vel = np.vstack([np.tile([0, 0, 0.25], (n, 1)), np.tile([0, 0, -0.25], (n, 1))])
+    sim.add_particles(pos, R, "steel", velocities=vel)
+    e0 = sim.kinetic_energy()
+    sim.run(2.4 * R / 0.5)
+    assert len(sim.events) == n and sim.contact_work_in_progress() == 0.0
+    loss = e0 - sim.kinetic_energy()
+    # exact for head-on impacts; with friction the normal turns during the contact (2.5e-4 measured)
+    assert sim.events.dissipated_energy == pytest.approx(loss, rel=1e-9 if mu == 0 else 1e-3)

@@ -58,6 +58,23 @@ def test_half_stencil_finds_every_pair_once_in_dense_periodic_beds(length):
     assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin, length)
 
 
+@pytest.mark.parametrize("hint", [0.01, 1.0, 50.0])
+def test_one_pass_search_gives_the_counted_list_whatever_room_it_was_given(hint):
+    # room for 1 % of the pairs (every block searched again), about right, or far too much
+    rng = np.random.default_rng(5)
+    n = 4000
+    rad = np.exp(rng.uniform(np.log(0.003), np.log(0.02), n))
+    pos = rng.uniform(-0.15, 0.15, (n, 3))
+    pos[:, 2] = rng.uniform(0.0, 0.3, n)
+    counted = build_pairs(pos, rad, 0.002, True, 0.0, 0.3)
+    counts = np.diff(counted[0])
+    assert counts.mean() > 1.0  # dense enough for the test to mean something
+    one_pass = build_pairs(pos, rad, 0.002, True, 0.0, 0.3, expected_pairs=hint * counts)
+    np.testing.assert_array_equal(one_pass[0], counted[0])
+    np.testing.assert_array_equal(one_pass[1], counted[1])
+    assert listed_pairs(*one_pass) == brute_pairs(pos, rad, 0.002, 0.3)
+
+
 def test_small_particles_do_not_scan_cells_sized_for_large_balls():
     # 200 balls of 60 mm among 20 000 rocks of 2 mm: the rocks sit in their own fine level (cells
     # sized for 2 mm, not 60 mm), the balls in the coarsest, and the list still equals brute force

@@ -87,6 +87,10 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
             hist[row, c] = 0.0
         hist[row, H_V_IMPACT] = delta_dot
         hist[row, H_T_START] = time
+        # the overlap (negative: a gap) before this step's drift, which moved the bodies at the
+        # velocity given here: the first step's work then spans the whole drift, as the integrator's
+        # does (counting from overlap 0 missed 6 % of a Hertz impact's loss at 0.2 of the Rayleigh time)
+        hist[row, H_DELTA_OLD] = delta - delta_dot * dt
         touch = TOUCH_LOADING
     delta_old = hist[row, H_DELTA_OLD]
     delta_max = hist[row, H_DELTA_MAX]
@@ -221,13 +225,16 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
 
 
 @njit(cache=True, inline="always")
-def contact_separate(hist, row, vtx_dt, vty_dt, vtz_dt, wtx_dt, wty_dt, wtz_dt):
+def contact_separate(hist, row, delta, vtx_dt, vty_dt, vtz_dt, wtx_dt, wty_dt, wtz_dt):
     """Close the energy integrals of a contact that separated during this step (forces fall to 0).
 
-    The last step runs from the old overlap to zero: E_n += 1/2 F_n,old (0 - delta_old), and the
-    tangential and rolling works get their half of the trapezoid with the final force zero.
+    The last step runs from the old overlap to this step's ``delta`` (<= 0, a gap), the whole drift
+    of the step: E_n += 1/2 F_n,old (delta - delta_old); the tangential and rolling works get their
+    half of the trapezoid with the final force zero. With velocity Verlet these trapezoids over the
+    drifts are the discrete work exactly, up to terms that cancel over a contact that starts and
+    ends at zero force.
     """
-    hist[row, H_E_NORMAL] += 0.5 * hist[row, H_FN_OLD] * (0.0 - hist[row, H_DELTA_OLD])
+    hist[row, H_E_NORMAL] += 0.5 * hist[row, H_FN_OLD] * (delta - hist[row, H_DELTA_OLD])
     hist[row, H_E_TANGENTIAL] -= 0.5 * (hist[row, H_FT_OLD] * vtx_dt + hist[row, H_FT_OLD + 1] * vty_dt
                                         + hist[row, H_FT_OLD + 2] * vtz_dt)
     hist[row, H_E_ROLLING] += 0.5 * (hist[row, H_MR_OLD] * wtx_dt + hist[row, H_MR_OLD + 1] * wty_dt

@@ -15,6 +15,7 @@ from numba import njit, prange
 from millsim.dem.contact import (
     P_WALL_ROLL_ABSOLUTE,
     H_DELTA_MAX,
+    H_DELTA_OLD,
     H_E_LOADING,
     H_E_NORMAL,
     H_E_ROLLING,
@@ -42,6 +43,7 @@ EV_I, EV_J, EV_T_START, EV_T_END, EV_E_NORMAL, EV_E_TANGENTIAL, EV_E_ROLLING, EV
 N_EV = 14
 W_NORMAL = N_HIST  # wall-pool rows: the contact history, then the contact normal (3)
 WALL_POOL_WIDTH = N_HIST + 3
+INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each keeps its own largest displacement)
 
 
 @njit(cache=True, parallel=True)
@@ -57,7 +59,7 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, pai
     """
     n_chunks = chunk_bounds.size - 1
     for c in prange(n_chunks):
-        fb = force_buf[c]  # zero on entry: reduce_buffers empties them as it sums
+        fb = force_buf[c]  # zero on entry: finish_step empties them as it sums
         tb = torque_buf[c]
         n_ended = 0
         n_dropped = 0
@@ -83,7 +85,7 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, pai
                         vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz)
                         vn = vrx * nx + vry * ny + vrz * nz
                         wn = wrx * nx + wry * ny + wrz * nz
-                        contact_separate(hist, row, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
+                        contact_separate(hist, row, rsum - d, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
                                          (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
                                          (wrz - wn * nz) * dt)
                         # the contact point: the surface of i towards j (wrapped into the box by the driver)
@@ -154,28 +156,6 @@ def _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz):
     vry = vel[i, 1] - vel[j, 1] - (wz * nx - wx * nz)
     vrz = vel[i, 2] - vel[j, 2] - (wx * ny - wy * nx)
     return vrx, vry, vrz, omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1], omega[i, 2] - omega[j, 2]
-
-
-@njit(cache=True, parallel=True)
-def reduce_buffers(force_buf, torque_buf, force, torque):
-    """force = sum of the per-chunk buffers, which are left zero for the next step.
-
-    Zeroing as it reads saves a pass over the buffers (2 x n x 3 floats per chunk and step): case S
-    ran 6 % faster at 10k particles; at 1M it made no measurable difference.
-    """
-    n = force.shape[0]
-    nb = force_buf.shape[0]
-    for i in prange(n):
-        for a in range(3):
-            f = 0.0
-            t = 0.0
-            for c in range(nb):
-                f += force_buf[c, i, a]
-                t += torque_buf[c, i, a]
-                force_buf[c, i, a] = 0.0
-                torque_buf[c, i, a] = 0.0
-            force[i, a] = f
-            torque[i, a] = t
 
 
 @njit(cache=True, inline="always")
@@ -251,29 +231,32 @@ def _release_wall(wall_slot_wall, wall_slot_row, q, wall_touch, wall_pool_free, 
     pool_give(wall_pool_free, wall_pool_lo, wall_pool_n_free, c, row)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def collect_listed_events(pair_j, pair_row, hist, touch, pool_free, pool_lo, pool_n_free, pair_ended,
                           pair_ended_rows, wall_slot_wall, wall_slot_row, wall_hist, wall_touch, wall_pool_free,
                           wall_pool_lo, wall_pool_n_free, wall_ended, wall_ended_rows, particle_id, mass, time, out):
     """Like :func:`collect_events`, but visits only the contacts the kernels listed as ended this step.
 
+    Chunks are collected in parallel, each into its own stretch of ``out`` (the order is that of
+    the full scan: pair chunks, then wall chunks) and each giving rows back to its own pool segment.
     Returns the number written, or -1 when a list overflowed or ``out`` is too small (then the caller
     falls back to the full scan, which misses nothing).
     """
-    cap = pair_ended_rows.shape[1]
-    total = 0
-    for c in range(pair_ended.size):
-        if pair_ended[c] > cap:
+    n_pc = pair_ended.size
+    n_wc = wall_ended.size
+    offset = np.zeros(n_pc + n_wc + 1, np.int64)
+    for c in range(n_pc):
+        if pair_ended[c] > pair_ended_rows.shape[1]:
             return -1
-        total += pair_ended[c]
-    for c in range(wall_ended.size):
+        offset[c + 1] = offset[c] + pair_ended[c]
+    for c in range(n_wc):
         if wall_ended[c] > wall_ended_rows.shape[1]:
             return -1
-        total += wall_ended[c]
-    if total > out.shape[0]:
+        offset[n_pc + c + 1] = offset[n_pc + c] + wall_ended[c]
+    if offset[-1] > out.shape[0]:
         return -1
-    k = 0
-    for c in range(pair_ended.size):
+    for c in prange(n_pc):
+        k = offset[c]
         for e in range(pair_ended[c]):
             i = pair_ended_rows[c, e, 0]
             p = pair_ended_rows[c, e, 1]
@@ -282,7 +265,8 @@ def collect_listed_events(pair_j, pair_row, hist, touch, pool_free, pool_lo, poo
                          mass[i] * mass[j] / (mass[i] + mass[j]))
             _release_pair(pair_row, p, touch, pool_free, pool_lo, pool_n_free, c)
             k += 1
-    for c in range(wall_ended.size):
+    for c in prange(n_wc):
+        k = offset[n_pc + c]
         for e in range(wall_ended[c]):
             i = wall_ended_rows[c, e, 0]
             q = wall_ended_rows[c, e, 1]
@@ -291,7 +275,7 @@ def collect_listed_events(pair_j, pair_row, hist, touch, pool_free, pool_lo, poo
             _release_wall(wall_slot_wall, wall_slot_row, q, wall_touch, wall_pool_free, wall_pool_lo,
                           wall_pool_n_free, c)
             k += 1
-    return k
+    return offset[-1]
 
 
 # ----------------------------------------------------------------------------------------------- walls
@@ -377,7 +361,8 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 n_slots, y_eff_tab, g_eff_tab, gamma_tab, rest_tab, mu_tab, mur_tab, kn_tab, model, dt, time,
                 periodic_z, zlo, lz, chunk_bounds, force, torque, wall_force_buf, wall_torque_buf, ended_count,
                 overflow_count, ended_rows):
-    """Forces of all walls on the particles near them (added to ``force``/``torque``), and their reaction per wall.
+    """Forces of all walls on the particles near them (added to ``force``/``torque``: in the step loop
+    the first per-chunk pair buffer, which finish_step sums), and their reaction per wall.
 
     Only the particles listed in ``wall_near`` (those that can reach a wall before the next
     neighbour rebuild) are visited; chunks are ranges of that list. Particle ``wall_near[k]`` has
@@ -533,7 +518,9 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                             vel, omega, i, ri, nx, ny, nz, ox, oy, oz, kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
                         vn = vrx * nx + vry * ny + vrz * nz
                         wn = wrx * nx + wry * ny + wrz * nz
-                        contact_separate(wall_hist, row, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
+                        # the wall is out of reach now: its gap extrapolated over the step's drift
+                        contact_separate(wall_hist, row, wall_hist[row, H_DELTA_OLD] - vn * dt,
+                                         (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
                                          (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
                                          (wrz - wn * nz) * dt)
                         contact_record_point(wall_hist, row, px - ri * nx, py - ri * ny, pz - ri * nz)
@@ -703,43 +690,116 @@ def _store_mesh_candidate(k, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, o
 
 # ----------------------------------------------------------------------------------------------- integration
 
+@njit(cache=True, inline="always")
+def _half_kicks(mass, inertia, gravity, dt, i, fx, fy, fz, tx, ty, tz):
+    """Velocity Verlet's half-kick of particle i: dv = (F/m + g) dt/2 and domega = T/I dt/2 (per axis)."""
+    h = 0.5 * dt
+    im = 1.0 / mass[i]
+    ii = 1.0 / inertia[i]
+    return ((fx * im + gravity[0]) * h, (fy * im + gravity[1]) * h, (fz * im + gravity[2]) * h,
+            tx * ii * h, ty * ii * h, tz * ii * h)
+
+
+@njit(cache=True, inline="always")
+def _drift(pos, pos_ref, dt, i, vx, vy, vz):
+    """x += v dt for particle i; returns its squared displacement since the last neighbour build."""
+    x = pos[i, 0] + vx * dt
+    y = pos[i, 1] + vy * dt
+    z = pos[i, 2] + vz * dt
+    pos[i, 0] = x
+    pos[i, 1] = y
+    pos[i, 2] = z
+    dx = x - pos_ref[i, 0]
+    dy = y - pos_ref[i, 1]
+    dz = z - pos_ref[i, 2]
+    return dx * dx + dy * dy + dz * dz
+
+
 @njit(cache=True, parallel=True)
 def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref):
     """Velocity Verlet, first half: v += (F/m + g) dt/2, x += v dt, omega += T/I dt/2.
 
-    Returns the largest squared displacement since the last neighbour build (pos_ref).
+    Returns the largest squared displacement since the last neighbour build (pos_ref); NaN if any.
     """
     n = pos.shape[0]
-    h = 0.5 * dt
-    disp = np.zeros(n)
-    for i in prange(n):
-        if fixed[i]:
-            continue
-        im = 1.0 / mass[i]
-        ii = 1.0 / inertia[i]
-        d2 = 0.0
-        for a in range(3):
-            vel[i, a] += (force[i, a] * im + gravity[a]) * h
-            pos[i, a] += vel[i, a] * dt
-            omega[i, a] += torque[i, a] * ii * h
-            dd = pos[i, a] - pos_ref[i, a]
-            d2 += dd * dd
-        disp[i] = d2
-    return disp.max() if n > 0 else 0.0
+    n_parts = max(1, min(n, INTEGRATION_PARTS))
+    part_max = np.zeros(n_parts)
+    for c in prange(n_parts):
+        m = 0.0
+        for i in range(c * n // n_parts, (c + 1) * n // n_parts):
+            if fixed[i]:
+                continue
+            ax, ay, az, bx, by, bz = _half_kicks(mass, inertia, gravity, dt, i, force[i, 0], force[i, 1],
+                                                 force[i, 2], torque[i, 0], torque[i, 1], torque[i, 2])
+            vx, vy, vz = vel[i, 0] + ax, vel[i, 1] + ay, vel[i, 2] + az
+            vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vz
+            omega[i, 0] += bx
+            omega[i, 1] += by
+            omega[i, 2] += bz
+            d2 = _drift(pos, pos_ref, dt, i, vx, vy, vz)
+            if d2 > m or d2 != d2:  # a NaN, once met, stays
+                m = d2
+        part_max[c] = m
+    return _nan_max(part_max)
 
 
 @njit(cache=True, parallel=True)
-def second_half(vel, omega, force, torque, mass, inertia, gravity, dt, fixed):
-    n = vel.shape[0]
-    h = 0.5 * dt
-    for i in prange(n):
-        if fixed[i]:
-            continue
-        im = 1.0 / mass[i]
-        ii = 1.0 / inertia[i]
-        for a in range(3):
-            vel[i, a] += (force[i, a] * im + gravity[a]) * h
-            omega[i, a] += torque[i, a] * ii * h
+def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt, fixed, pos_ref,
+                go_on):
+    """The end of a step in one pass over the particles: F = sum of the per-chunk buffers (left zero for
+    the next step), the second half-kick, and, if ``go_on``, the first half of the next step
+    (the same half-kick again, then the drift).
+
+    One pass instead of three (sum the buffers, second half, first half): the particle arrays are
+    streamed once. Wall forces are added into buffer 0 beforehand. Returns the largest squared
+    displacement since pos_ref (0 when not ``go_on``; NaN if any).
+    """
+    n = force.shape[0]
+    nb = force_buf.shape[0]
+    n_parts = max(1, min(n, INTEGRATION_PARTS))
+    part_max = np.zeros(n_parts)
+    for c in prange(n_parts):
+        m = 0.0
+        for i in range(c * n // n_parts, (c + 1) * n // n_parts):
+            fx = fy = fz = tx = ty = tz = 0.0
+            for b in range(nb):
+                fx += force_buf[b, i, 0]
+                fy += force_buf[b, i, 1]
+                fz += force_buf[b, i, 2]
+                tx += torque_buf[b, i, 0]
+                ty += torque_buf[b, i, 1]
+                tz += torque_buf[b, i, 2]
+                force_buf[b, i, 0] = force_buf[b, i, 1] = force_buf[b, i, 2] = 0.0
+                torque_buf[b, i, 0] = torque_buf[b, i, 1] = torque_buf[b, i, 2] = 0.0
+            force[i, 0], force[i, 1], force[i, 2] = fx, fy, fz
+            torque[i, 0], torque[i, 1], torque[i, 2] = tx, ty, tz
+            if fixed[i]:
+                continue
+            ax, ay, az, bx, by, bz = _half_kicks(mass, inertia, gravity, dt, i, fx, fy, fz, tx, ty, tz)
+            vx, vy, vz = vel[i, 0] + ax, vel[i, 1] + ay, vel[i, 2] + az
+            wx, wy, wz = omega[i, 0] + bx, omega[i, 1] + by, omega[i, 2] + bz
+            if go_on:
+                vx, vy, vz = vx + ax, vy + ay, vz + az
+                wx, wy, wz = wx + bx, wy + by, wz + bz
+                d2 = _drift(pos, pos_ref, dt, i, vx, vy, vz)
+                if d2 > m or d2 != d2:
+                    m = d2
+            vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vz
+            omega[i, 0], omega[i, 1], omega[i, 2] = wx, wy, wz
+        part_max[c] = m
+    return _nan_max(part_max)
+
+
+@njit(cache=True)
+def _nan_max(x):
+    """Largest entry, NaN if any entry is NaN."""
+    m = 0.0
+    for v in x:
+        if not v <= m:
+            m = v
+            if v != v:
+                return v
+    return m
 
 
 @njit(cache=True)
@@ -773,5 +833,4 @@ def pair_property_tables(youngs, poisson):
     return y_eff, g_eff
 
 
-__all__ = ["pair_forces", "wall_forces", "first_half", "second_half", "collect_events", "reduce_buffers",
-           "N_HIST", "N_EV"]
+__all__ = ["pair_forces", "wall_forces", "first_half", "finish_step", "collect_events", "N_HIST", "N_EV"]

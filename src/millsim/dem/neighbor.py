@@ -93,10 +93,15 @@ def _bin_level(pos, members, lo, h, dims, periodic_z, zlo):
 
 @njit(cache=True, parallel=True)
 def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, fill, pair_start, pair_j):
-    """Count the pairs of each particle (``fill`` False), or write them into ``pair_j`` from
-    ``pair_start`` (``fill`` True: the second pass, after the counts' prefix sum). Two passes
-    instead of a scratch table: memory stays at the size of the list itself.
+            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, blocks, block_bounds, write_lo, write_hi,
+            exact, counts, pair_j):
+    """Find the pairs of the particles in ``blocks`` (ranges ``block_bounds``); returns nothing, sets
+    ``counts[i]`` (pairs found from i) and writes partners into ``pair_j``.
+
+    Block b writes its particles' partners one after the other from ``write_lo[b]``, never at or
+    beyond ``write_hi[b]`` (a block that finds more keeps counting: the caller sees the overflow in
+    the counts). With ``exact`` the writes start at ``write_lo[block_bounds[b]..]``, i.e. ``write_lo``
+    is the final ``pair_start`` (the fill pass after an exact count).
 
     Candidates are read from ``cell_xyzr`` (x, y, z, r in cell order, contiguous within a cell).
     Within its own level a particle scans a half stencil: its own cell (partners after it in cell
@@ -104,72 +109,85 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
     once; a periodic level with fewer than 3 cells along z, where +1 and -1 are one cell, scans all
     27 cells and keeps j > i instead. Larger levels are scanned in full from the smaller particle.
     """
-    n = pos.shape[0]
-    counts = np.zeros(n, np.int64)
-    for i in prange(n):
-        li = level[i]
-        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-        ri = radius[i]
-        out = 0
-        for lj in range(li, n_levels):
-            nx, ny, nz = dims[lj, 0], dims[lj, 1], dims[lj, 2]
-            hx, hy, hz = hs[lj, 0], hs[lj, 1], hs[lj, 2]
-            cx = min(max(int((xi - los[lj, 0]) / hx), 0), nx - 1)
-            cy = min(max(int((yi - los[lj, 1]) / hy), 0), ny - 1)
-            if periodic_z:
-                cz = _wrap(int(math.floor((zi - zlo) / hz)), nz)
-            else:
-                cz = min(max(int((zi - los[lj, 2]) / hz), 0), nz - 1)
-            same = lj == li
-            small_periodic = periodic_z and nz < 3
-            half = same and not small_periodic
-            # z offsets: in a periodic grid with fewer than 3 cells, -1 and +1 would visit a cell twice
-            oz_lo, oz_hi = -1, 1
-            if small_periodic:
-                oz_lo, oz_hi = 0, nz - 1
-            if half:
-                oz_lo = 0
-            base = starts_off[lj]
-            for oz in range(oz_lo, oz_hi + 1):
+    for kb in prange(blocks.size):
+        b = blocks[kb]
+        w = write_lo[block_bounds[b]] if exact else write_lo[b]
+        w_end = write_lo[block_bounds[b + 1]] if exact else write_hi[b]
+        for i in range(block_bounds[b], block_bounds[b + 1]):
+            li = level[i]
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            ri = radius[i]
+            out = 0
+            for lj in range(li, n_levels):
+                nx, ny, nz = dims[lj, 0], dims[lj, 1], dims[lj, 2]
+                hx, hy, hz = hs[lj, 0], hs[lj, 1], hs[lj, 2]
+                cx = min(max(int((xi - los[lj, 0]) / hx), 0), nx - 1)
+                cy = min(max(int((yi - los[lj, 1]) / hy), 0), ny - 1)
                 if periodic_z:
-                    ccz = _wrap(cz + oz, nz)
+                    cz = _wrap(int(math.floor((zi - zlo) / hz)), nz)
                 else:
-                    ccz = cz + oz
-                    if ccz < 0 or ccz >= nz:
-                        continue
-                for oy in range(-1, 2):
-                    if half and oz == 0 and oy < 0:
-                        continue
-                    ccy = cy + oy
-                    if ccy < 0 or ccy >= ny:
-                        continue
-                    for ox in range(-1, 2):
-                        if half and oz == 0 and oy == 0 and ox < 0:
+                    cz = min(max(int((zi - los[lj, 2]) / hz), 0), nz - 1)
+                same = lj == li
+                small_periodic = periodic_z and nz < 3
+                half = same and not small_periodic
+                # z offsets: in a periodic grid with fewer than 3 cells, -1 and +1 would visit a cell twice
+                oz_lo, oz_hi = -1, 1
+                if small_periodic:
+                    oz_lo, oz_hi = 0, nz - 1
+                if half:
+                    oz_lo = 0
+                base = starts_off[lj]
+                for oz in range(oz_lo, oz_hi + 1):
+                    if periodic_z:
+                        ccz = _wrap(cz + oz, nz)
+                    else:
+                        ccz = cz + oz
+                        if ccz < 0 or ccz >= nz:
                             continue
-                        ccx = cx + ox
-                        if ccx < 0 or ccx >= nx:
+                    for oy in range(-1, 2):
+                        if half and oz == 0 and oy < 0:
                             continue
-                        c = (ccz * ny + ccy) * nx + ccx
-                        a = cell_start_all[base + c]
-                        b = cell_start_all[base + c + 1]
-                        if half and oz == 0 and oy == 0 and ox == 0:
-                            a = rank[i] + 1  # own cell: the partners after i
-                        for k in range(a, b):
-                            kk = cells_off[lj] + k
-                            if same and small_periodic and cell_particles_all[kk] <= i:
+                        ccy = cy + oy
+                        if ccy < 0 or ccy >= ny:
+                            continue
+                        for ox in range(-1, 2):
+                            if half and oz == 0 and oy == 0 and ox < 0:
                                 continue
-                            dx = cell_xyzr[kk, 0] - xi
-                            dy = cell_xyzr[kk, 1] - yi
-                            dz = cell_xyzr[kk, 2] - zi
-                            if periodic_z:
-                                dz -= lz * math.floor(dz / lz + 0.5)
-                            cut = ri + cell_xyzr[kk, 3] + skin
-                            if dx * dx + dy * dy + dz * dz < cut * cut:
-                                if fill:
-                                    pair_j[pair_start[i] + out] = cell_particles_all[kk]
-                                out += 1
-        counts[i] = out
-    return counts
+                            ccx = cx + ox
+                            if ccx < 0 or ccx >= nx:
+                                continue
+                            c = (ccz * ny + ccy) * nx + ccx
+                            a = cell_start_all[base + c]
+                            e = cell_start_all[base + c + 1]
+                            if half and oz == 0 and oy == 0 and ox == 0:
+                                a = rank[i] + 1  # own cell: the partners after i
+                            for k in range(a, e):
+                                kk = cells_off[lj] + k
+                                if same and small_periodic and cell_particles_all[kk] <= i:
+                                    continue
+                                dx = cell_xyzr[kk, 0] - xi
+                                dy = cell_xyzr[kk, 1] - yi
+                                dz = cell_xyzr[kk, 2] - zi
+                                if periodic_z:
+                                    dz -= lz * math.floor(dz / lz + 0.5)
+                                cut = ri + cell_xyzr[kk, 3] + skin
+                                if dx * dx + dy * dy + dz * dz < cut * cut:
+                                    if w < w_end:
+                                        pair_j[w] = cell_particles_all[kk]
+                                    w += 1
+                                    out += 1
+            counts[i] = out
+
+
+@njit(cache=True, parallel=True)
+def _compact_blocks(blocks, block_bounds, seg_lo, seg, pair_start, pair_j):
+    """Copy each listed block's segment of ``seg`` to its place in the final list."""
+    for kb in prange(blocks.size):
+        b = blocks[kb]
+        dst = pair_start[block_bounds[b]]
+        src = seg_lo[b]
+        for k in range(pair_start[block_bounds[b + 1]] - dst):
+            pair_j[dst + k] = seg[src + k]
 
 
 @njit(cache=True, parallel=True)
@@ -187,8 +205,18 @@ def _gather_cells(pos, radius, cell_particles, cell_start, cells_off_l, starts_o
             rank[i] = k
 
 
-def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0):
-    """Half neighbour list of all pairs closer than r_i + r_j + skin. Returns (pair_start, pair_j)."""
+SEARCH_BLOCK = 512  # particles per block of the search (each block writes its own stretch of the list)
+SEARCH_HEADROOM = 1.25  # one-pass search: room per block for this share above the expected pairs
+
+
+def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_pairs=None):
+    """Half neighbour list of all pairs closer than r_i + r_j + skin. Returns (pair_start, pair_j).
+
+    With ``expected_pairs`` (per particle, e.g. its count in the last list) the search runs once,
+    each block of particles writing into room for SEARCH_HEADROOM times its expected pairs, and
+    only the blocks that found more are searched again; without it, a counting pass comes first.
+    Either way the list is the same.
+    """
     n = pos.shape[0]
     if n == 0:
         return np.zeros(1, np.int64), np.zeros(0, np.int64)
@@ -226,14 +254,35 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0):
     rank = np.empty(n, np.int64)
     for lv in range(n_levels):
         _gather_cells(pos, radius, cells[lv], starts[lv], cells_off[lv], starts_off[lv], cell_xyzr, rank)
+    grid = (pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
+            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz)
+    block_bounds = np.minimum(np.arange(0, n + SEARCH_BLOCK, SEARCH_BLOCK, dtype=np.int64), n)
+    n_blocks = block_bounds.size - 1
+    all_blocks = np.arange(n_blocks, dtype=np.int64)
+    counts = np.zeros(n, np.int64)
     pair_start = np.zeros(n + 1, np.int64)
-    no_pairs = np.zeros(0, np.int64)
-    counts = _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-                     cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, False, pair_start, no_pairs)
-    np.cumsum(counts, out=pair_start[1:])
-    pair_j = np.empty(pair_start[-1], np.int64)
-    _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, True, pair_start, pair_j)
+    if expected_pairs is None:
+        redo = all_blocks
+        none = np.zeros(n_blocks, np.int64)
+        _search(*grid, all_blocks, block_bounds, none, none, False, counts, np.zeros(0, np.int64))
+        np.cumsum(counts, out=pair_start[1:])
+        pair_j = np.empty(pair_start[-1], np.int64)
+    else:
+        cum = np.zeros(n + 1)
+        np.cumsum(expected_pairs, out=cum[1:])
+        room = (SEARCH_HEADROOM * np.diff(cum[block_bounds]) + 16).astype(np.int64)
+        seg_lo = np.zeros(n_blocks + 1, np.int64)
+        np.cumsum(room, out=seg_lo[1:])
+        seg = np.empty(seg_lo[-1], np.int64)
+        _search(*grid, all_blocks, block_bounds, seg_lo, seg_lo[1:], False, counts, seg)
+        np.cumsum(counts, out=pair_start[1:])
+        pair_j = np.empty(pair_start[-1], np.int64)
+        found = pair_start[block_bounds[1:]] - pair_start[block_bounds[:-1]]
+        fits = found <= room
+        _compact_blocks(all_blocks[fits], block_bounds, seg_lo, seg, pair_start, pair_j)
+        redo = all_blocks[~fits]
+    if redo.size:
+        _search(*grid, redo, block_bounds, pair_start, pair_start, True, counts, pair_j)
     _sort_rows(pair_start, pair_j)
     return pair_start, pair_j
 

@@ -107,6 +107,7 @@ class Simulation:
         self.n_rebuilds = 0
         self.wall_contact_overflow = 0  # wall contacts skipped: no free slot (raise wall_slots) or pool row
         self.pair_contacts_dropped = 0  # pair contacts skipped for want of a pool row (should stay 0)
+        self.event_full_scans = 0  # steps whose ended contacts overflowed their lists (a slow serial scan)
         self.wall_contacts_lost = 0  # open wall contacts whose particle left the near-wall list (must stay 0)
         self._next_id = 0
         self._event_buffer = np.zeros((int(event_buffer_size), N_EV))
@@ -364,7 +365,8 @@ class Simulation:
             new_index = np.arange(n, dtype=np.int64)
         self._pending_index = None
         # pairs: the new list takes the contacts of the old one, the pool is laid out again per chunk
-        start, pj = build_pairs(st.position, st.radius, self.skin, self.periodic_z is not None, zlo, zhi)
+        start, pj = build_pairs(st.position, st.radius, self.skin, self.periodic_z is not None, zlo, zhi,
+                                self._expected_pairs(new_index))
         src, flip = map_pairs(self._pair_start, self._pair_j, self._pair_row, new_index, start, pj)
         chunks = _balanced_chunks(start, self._n_threads)
         # free rows for the pairs that may start touching within a step or two (a bed placed
@@ -402,6 +404,17 @@ class Simulation:
         self._wall_force_buf = np.zeros((n_chunks, nw, 3))
         self._wall_torque_buf = np.zeros((n_chunks, nw, 3))
         self.n_rebuilds += 1
+
+    def _expected_pairs(self, new_index):
+        """Each particle's pairs in the last list, in the new order (the mean for new particles): they
+        size the one-pass search. None before the first list."""
+        old_counts = np.diff(self._pair_start)
+        if old_counts.size == 0 or self._pair_j.size == 0 or old_counts.size != new_index.size:
+            return None
+        expected = np.full(len(self.state), old_counts.mean())
+        kept = new_index >= 0
+        expected[new_index[kept]] = old_counts[kept]
+        return expected
 
     def _sort_for_locality(self):
         """Reorder particles along a coarse cell grid so that neighbours sit close in memory."""
@@ -465,8 +478,8 @@ class Simulation:
         st = self.state
         zlo, zhi = self.periodic_z or (0.0, 0.0)
         done_total = 0
-        overflow = np.zeros(2, np.int64)
-        # the step leaves the per-chunk force buffers zero (reduce_buffers); a state restored from elsewhere
+        overflow = np.zeros(3, np.int64)
+        # the step leaves the per-chunk force buffers zero (finish_step); a state restored from elsewhere
         # (an older checkpoint) may not have, so they are cleared once per call, not per step
         self._force_buf.fill(0.0)
         self._torque_buf.fill(0.0)
@@ -497,6 +510,7 @@ class Simulation:
                 self._rebuild()
         self.wall_contact_overflow += int(overflow[0])
         self.pair_contacts_dropped += int(overflow[1])
+        self.event_full_scans += int(overflow[2])
 
     def _emit(self, rows):
         rows = rows.copy()

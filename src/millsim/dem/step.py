@@ -13,15 +13,23 @@ from numba import njit
 from millsim.dem.kernels import (
     collect_events,
     collect_listed_events,
+    finish_step,
     first_half,
     pair_forces,
-    reduce_buffers,
-    second_half,
     wall_forces,
 )
 from millsim.dem.pool import PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, pool_low
 
-ENDED_LIST_CAPACITY = 256  # ended contacts listed per chunk and step before the full scan takes over
+ENDED_LIST_CAPACITY = 256  # ended contacts listed per chunk and step before the full scan takes over ...
+ENDED_PER_PARTICLE = 1 / 32  # ... plus this many per particle of the chunk's share: in a dense charge some
+# 0.5 % of the particles end a contact each step, and the serial full scan over every pair that an
+# overflowing list falls back to cost a 1M-particle run a third of its time
+
+
+@njit(cache=True)
+def ended_list_capacity(n_particles, n_chunks):
+    """Ended contacts a chunk can list in one step before :func:`collect_events`' full scan is needed."""
+    return ENDED_LIST_CAPACITY + int(ENDED_PER_PARTICLE * n_particles / max(n_chunks, 1))
 
 STOP_DONE = 0
 STOP_REBUILD = 1
@@ -42,20 +50,25 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
 
     Accumulates per wall: force and torque of the last step, their time integrals (impulse and
     angular impulse about the wall's origin) and the work the wall's rotation did (torque . Omega dt).
-    ``overflow``: [wall contacts dropped (no slot or pool row), pair contacts dropped (no pool row)].
+    ``overflow``: [wall contacts dropped (no slot or pool row), pair contacts dropped (no pool row),
+    steps whose ended contacts overflowed their lists and were collected by the full scan].
     A history pool running low ends the block with a rebuild, which lays it out with fresh headroom.
     """
+    if n_steps <= 0:
+        return 0, STOP_DONE, n_events
     half_skin_sq = 0.25 * skin * skin
     n_walls = wall_type.size
     pair_ended = np.zeros(pair_chunks.size - 1, np.int64)
     wall_ended = np.zeros(wall_chunks.size - 1, np.int64)
-    pair_ended_rows = np.zeros((pair_chunks.size - 1, ENDED_LIST_CAPACITY, 2), np.int64)
-    wall_ended_rows = np.zeros((wall_chunks.size - 1, ENDED_LIST_CAPACITY, 2), np.int64)
+    pair_cap = ended_list_capacity(pos.shape[0], pair_chunks.size - 1)
+    wall_cap = ended_list_capacity(wall_near.size, wall_chunks.size - 1)
+    pair_ended_rows = np.zeros((pair_chunks.size - 1, pair_cap, 2), np.int64)
+    wall_ended_rows = np.zeros((wall_chunks.size - 1, wall_cap, 2), np.int64)
     wall_over = np.zeros(wall_chunks.size - 1, np.int64)
     pair_dropped = np.zeros(pair_chunks.size - 1, np.int64)
+    max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref)
     for s in range(n_steps):
         time = time0 + (s + 1) * dt
-        max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref)
         # advance wall angles to the new time
         for w in range(n_walls):
             wall_kin[w, 7] += wall_kin[w, 6] * dt
@@ -65,14 +78,15 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
                     pool_lo, pool_n_free, y_eff, g_eff, gamma, rest, mu, mur, kn, model, dt, time, periodic_z, lz,
                     pair_chunks, force_buf, torque_buf, pair_ended, pair_ended_rows, pair_dropped)
         overflow[1] += pair_dropped.sum()
-        reduce_buffers(force_buf, torque_buf, force, torque)
         if n_walls > 0:
+            # into the first pair buffer: the pair kernel is done with it, and each near particle is
+            # visited by one wall chunk only
             wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, wall_kin, wall_material,
                         mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_near,
                         wall_slot_wall, wall_slot_row, wall_hist, wall_touch, wall_pool_free, wall_pool_lo,
                         wall_pool_n_free, n_slots, y_eff, g_eff, gamma, rest, mu, mur, kn, model, dt, time, periodic_z,
-                        zlo, lz, wall_chunks, force, torque, wall_force_buf, wall_torque_buf, wall_ended, wall_over,
-                        wall_ended_rows)
+                        zlo, lz, wall_chunks, force_buf[0], torque_buf[0], wall_force_buf, wall_torque_buf,
+                        wall_ended, wall_over, wall_ended_rows)
             for w in range(n_walls):
                 for a in range(3):
                     f = 0.0
@@ -88,25 +102,36 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
                 wall_work[w] += om * (wall_torque[w, 0] * wall_kin[w, 3] + wall_torque[w, 1] * wall_kin[w, 4]
                                       + wall_torque[w, 2] * wall_kin[w, 5]) * dt
             overflow[0] += wall_over.sum()
-        second_half(vel, omega, force, torque, mass, inertia, gravity, dt, fixed)
+        # events need only the contact histories, so they are collected before the velocities change
         if pair_ended.sum() + wall_ended.sum() > 0:
             k = collect_listed_events(pair_j, pair_row, hist, touch, pool_free, pool_lo, pool_n_free, pair_ended,
                                       pair_ended_rows, wall_slot_wall, wall_slot_row, wall_hist, wall_touch,
                                       wall_pool_free, wall_pool_lo, wall_pool_n_free, wall_ended, wall_ended_rows,
                                       particle_id, mass, time, events[n_events:])
             if k < 0:
+                overflow[2] += 1
                 k = collect_events(pair_start, pair_j, pair_row, hist, touch, pool_free, pool_lo, pool_n_free,
                                    pair_chunks, wall_near, wall_slot_wall, wall_slot_row, wall_hist, wall_touch,
                                    wall_pool_free, wall_pool_lo, wall_pool_n_free, wall_chunks, n_slots, particle_id,
                                    mass, time, events[n_events:])
             n_events += min(k, events.shape[0] - n_events)
         full = n_events >= events.shape[0]
+        # why the block ends after this step, if it does (the displacement test is on the positions
+        # this step's forces were computed at, as before the first half of the next step)
+        reason = -1
         if not math.isfinite(max_d2):
-            return s + 1, STOP_NAN, n_events
-        if (max_d2 > half_skin_sq or pool_low(pool_n_free, PAIR_POOL_MIN_FREE)
-                or pool_low(wall_pool_n_free, WALL_POOL_MIN_FREE)):
+            reason = STOP_NAN
+        elif (max_d2 > half_skin_sq or pool_low(pool_n_free, PAIR_POOL_MIN_FREE)
+              or pool_low(wall_pool_n_free, WALL_POOL_MIN_FREE)):
             # a rebuild is never skipped, even when the event buffer filled in the same step
-            return s + 1, STOP_FLUSH_AND_REBUILD if full else STOP_REBUILD, n_events
-        if full:
-            return s + 1, STOP_EVENTS_FULL, n_events
+            reason = STOP_FLUSH_AND_REBUILD if full else STOP_REBUILD
+        elif full:
+            reason = STOP_EVENTS_FULL
+        elif s == n_steps - 1:
+            reason = STOP_DONE
+        # the second half of this step and, unless the block ends here, the first half of the next
+        max_d2 = finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt,
+                             fixed, pos_ref, reason < 0)
+        if reason >= 0:
+            return s + 1, reason, n_events
     return n_steps, STOP_DONE, n_events

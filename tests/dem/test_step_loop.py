@@ -1,0 +1,94 @@
+"""The step loop's bookkeeping: the fused end of step, and contacts that all end in the same step."""
+
+import numpy as np
+import pytest
+
+from millsim.dem.kernels import finish_step, first_half
+from tests.dem.conftest import make_sim, steel
+
+R = 0.005
+
+
+def arrays(n, rng):
+    return dict(force_buf=rng.normal(size=(2, n, 3)), torque_buf=rng.normal(size=(2, n, 3)) * 1e-3,
+                pos=rng.uniform(size=(n, 3)), vel=rng.normal(size=(n, 3)), omega=rng.normal(size=(n, 3)),
+                mass=rng.uniform(0.5, 2.0, n), inertia=rng.uniform(0.5, 2.0, n) * 1e-5)
+
+
+def verlet_by_hand(a, gravity, dt, fixed, pos_ref, go_on):
+    """F = sum of buffers; v += (F/m + g) dt/2 (twice if going on), x += v dt; omega likewise."""
+    f = a["force_buf"].sum(axis=0)
+    t = a["torque_buf"].sum(axis=0)
+    dv = (f / a["mass"][:, None] + gravity) * 0.5 * dt
+    dw = t / a["inertia"][:, None] * 0.5 * dt
+    move = ~fixed[:, None]
+    kicks = 2 if go_on else 1
+    vel = a["vel"] + kicks * dv * move
+    omega = a["omega"] + kicks * dw * move
+    pos = a["pos"] + (vel * dt * move if go_on else 0.0)
+    d2 = ((pos - pos_ref) ** 2).sum(axis=1)
+    return f, t, pos, vel, omega, (d2[~fixed].max() if go_on else 0.0)
+
+
+@pytest.mark.parametrize("go_on", [True, False])
+def test_fused_end_of_step_is_the_sum_of_buffers_then_both_half_kicks_and_the_drift(go_on):
+    rng = np.random.default_rng(2)
+    n = 1000
+    a = arrays(n, rng)
+    fixed = np.zeros(n, np.bool_)
+    fixed[::97] = True
+    gravity = np.array([0.0, -9.81, 0.0])
+    dt = 1e-4
+    pos_ref = a["pos"] - rng.uniform(-1e-3, 1e-3, (n, 3))
+    f_ref, t_ref, pos_ref_out, vel_ref, omega_ref, d2_ref = verlet_by_hand(a, gravity, dt, fixed, pos_ref, go_on)
+    force, torque = np.zeros((n, 3)), np.zeros((n, 3))
+    d2 = finish_step(a["force_buf"], a["torque_buf"], force, torque, a["pos"], a["vel"], a["omega"], a["mass"],
+                     a["inertia"], gravity, dt, fixed, pos_ref, go_on)
+    np.testing.assert_allclose(force, f_ref, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(torque, t_ref, rtol=1e-14, atol=1e-17)
+    np.testing.assert_allclose(a["vel"], vel_ref, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(a["omega"], omega_ref, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(a["pos"], pos_ref_out, rtol=1e-14, atol=1e-15)
+    assert d2 == pytest.approx(d2_ref, rel=1e-12)
+    assert not a["force_buf"].any() and not a["torque_buf"].any()  # left zero for the next step
+
+
+def test_a_nan_anywhere_is_the_largest_displacement():
+    rng = np.random.default_rng(3)
+    n = 500
+    a = arrays(n, rng)
+    a["force_buf"][1, 321, 2] = np.nan
+    args = (a["pos"], a["vel"], a["omega"], a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_),
+            a["pos"].copy())
+    assert np.isnan(finish_step(a["force_buf"], a["torque_buf"], np.zeros((n, 3)), np.zeros((n, 3)), *args, True))
+    # the NaN force is in the state now; the next block's first half finds it too
+    assert np.isnan(first_half(a["pos"], a["vel"], a["omega"], a["force_buf"][1], a["torque_buf"][1],
+                               a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_), a["pos"].copy()))
+
+
+@pytest.mark.parametrize("n_pairs", [40, 1500])
+def test_contacts_ending_in_one_step_all_become_events(n_pairs):
+    # head-on pairs on a grid, all touching, bouncing and separating in the same steps: 1500 pairs
+    # overflow the per-chunk lists of ended contacts (the full scan takes over), 40 do not
+    side = int(np.ceil(np.sqrt(n_pairs)))
+    k = np.arange(n_pairs)
+    x, y = (k % side) * 4 * R, (k // side) * 4 * R
+    gap = 0.004 * R  # closer than 1 % of the skin: the history pool makes room for them all at once
+    a = np.column_stack([x, y, np.zeros(n_pairs)])
+    b = np.column_stack([x, y, np.full(n_pairs, 2 * R + gap)])
+    v = 0.5
+    sim = make_sim(steel(e=0.6, mu=0.0), "hertz", time_step_fraction=0.05)
+    sim.add_particles(np.vstack([a, b]), R, "steel",
+                      velocities=np.vstack([np.tile([0, 0, v], (n_pairs, 1)), np.tile([0, 0, -v], (n_pairs, 1))]))
+    e0 = sim.kinetic_energy()
+    sim.run(0.01)  # some 10 contact durations
+    ev = sim.events
+    assert len(ev) == n_pairs and sim.pair_contacts_dropped == 0
+    ids = np.sort(np.column_stack([ev["i"], ev["j"]]), axis=1)
+    np.testing.assert_array_equal(np.sort(ids[:, 1] - ids[:, 0]), np.full(n_pairs, n_pairs))  # a with its b
+    # identical isolated collisions: identical energies; their sum is the kinetic energy lost
+    lost = 0.5 * (sim.state.mass[0] / 2) * (2 * v) ** 2 * (1 - 0.6 ** 2)
+    np.testing.assert_allclose(ev["e_normal"], ev["e_normal"][0], rtol=1e-9)
+    assert ev["e_normal"][0] == pytest.approx(lost, rel=0.02)  # restitution 0.6 within 1 %
+    assert ev.dissipated_energy == pytest.approx(e0 - sim.kinetic_energy(), rel=1e-9)
+    assert (sim.event_full_scans > 0) == (n_pairs == 1500)
