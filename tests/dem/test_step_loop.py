@@ -44,8 +44,11 @@ def test_fused_end_of_step_is_the_sum_of_buffers_then_both_half_kicks_and_the_dr
     force, torque = np.zeros((n, 3)), np.zeros((n, 3))
     d2 = finish_step(a["force_buf"], a["torque_buf"], force, torque, a["pos"], a["vel"], a["omega"], a["mass"],
                      a["inertia"], gravity, dt, fixed, pos_ref, go_on)
-    np.testing.assert_allclose(force, f_ref, rtol=1e-14, atol=1e-14)
-    np.testing.assert_allclose(torque, t_ref, rtol=1e-14, atol=1e-17)
+    if go_on:  # within a block the forces live in registers; the state gets them at the block's end
+        assert not force.any() and not torque.any()
+    else:
+        np.testing.assert_allclose(force, f_ref, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(torque, t_ref, rtol=1e-14, atol=1e-17)
     np.testing.assert_allclose(a["vel"], vel_ref, rtol=1e-14, atol=1e-14)
     np.testing.assert_allclose(a["omega"], omega_ref, rtol=1e-14, atol=1e-14)
     np.testing.assert_allclose(a["pos"], pos_ref_out, rtol=1e-14, atol=1e-15)

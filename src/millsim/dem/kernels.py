@@ -748,7 +748,7 @@ def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, ine
                 go_on):
     """The end of a step in one pass over the particles: F = sum of the per-chunk buffers (left zero for
     the next step), the second half-kick, and, if ``go_on``, the first half of the next step
-    (the same half-kick again, then the drift).
+    (the same half-kick again, then the drift); otherwise F and T are stored in ``force``/``torque``.
 
     One pass instead of three (sum the buffers, second half, first half): the particle arrays are
     streamed once. Wall forces are added into buffer 0 beforehand. Returns the largest squared
@@ -771,8 +771,11 @@ def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, ine
                 tz += torque_buf[b, i, 2]
                 force_buf[b, i, 0] = force_buf[b, i, 1] = force_buf[b, i, 2] = 0.0
                 torque_buf[b, i, 0] = torque_buf[b, i, 1] = torque_buf[b, i, 2] = 0.0
-            force[i, 0], force[i, 1], force[i, 2] = fx, fy, fz
-            torque[i, 0], torque[i, 1], torque[i, 2] = tx, ty, tz
+            if not go_on:
+                # the state keeps the forces for the next block's first half and for loggers; within
+                # a block they live in registers only (48 B per particle and step less traffic)
+                force[i, 0], force[i, 1], force[i, 2] = fx, fy, fz
+                torque[i, 0], torque[i, 1], torque[i, 2] = tx, ty, tz
             if fixed[i]:
                 continue
             ax, ay, az, bx, by, bz = _half_kicks(mass, inertia, gravity, dt, i, fx, fy, fz, tx, ty, tz)

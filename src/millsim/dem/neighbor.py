@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 LEVEL_RATIO = 2.0
+PAIR_INDEX = np.int32  # partner indices of the list: half the bytes the pair loop streams each step
 
 
 def particle_levels(radius):
@@ -219,7 +220,7 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_
     """
     n = pos.shape[0]
     if n == 0:
-        return np.zeros(1, np.int64), np.zeros(0, np.int64)
+        return np.zeros(1, np.int64), np.zeros(0, PAIR_INDEX)
     level, level_rmax = particle_levels(radius)
     n_levels = level_rmax.size
     lo, hi = bounding_box(pos)
@@ -264,19 +265,19 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_
     if expected_pairs is None:
         redo = all_blocks
         none = np.zeros(n_blocks, np.int64)
-        _search(*grid, all_blocks, block_bounds, none, none, False, counts, np.zeros(0, np.int64))
+        _search(*grid, all_blocks, block_bounds, none, none, False, counts, np.zeros(0, PAIR_INDEX))
         np.cumsum(counts, out=pair_start[1:])
-        pair_j = np.empty(pair_start[-1], np.int64)
+        pair_j = np.empty(pair_start[-1], PAIR_INDEX)
     else:
         cum = np.zeros(n + 1)
         np.cumsum(expected_pairs, out=cum[1:])
         room = (SEARCH_HEADROOM * np.diff(cum[block_bounds]) + 16).astype(np.int64)
         seg_lo = np.zeros(n_blocks + 1, np.int64)
         np.cumsum(room, out=seg_lo[1:])
-        seg = np.empty(seg_lo[-1], np.int64)
+        seg = np.empty(seg_lo[-1], PAIR_INDEX)
         _search(*grid, all_blocks, block_bounds, seg_lo, seg_lo[1:], False, counts, seg)
         np.cumsum(counts, out=pair_start[1:])
-        pair_j = np.empty(pair_start[-1], np.int64)
+        pair_j = np.empty(pair_start[-1], PAIR_INDEX)
         found = pair_start[block_bounds[1:]] - pair_start[block_bounds[:-1]]
         fits = found <= room
         _compact_blocks(all_blocks[fits], block_bounds, seg_lo, seg, pair_start, pair_j)

@@ -284,7 +284,7 @@ class Simulation:
         self._n_threads = numba.get_num_threads()
         n = len(st)
         self._pair_start = np.zeros(n + 1, np.int64)
-        self._pair_j = np.zeros(0, np.int64)
+        self._pair_j = np.zeros(0, np.int32)
         # empty pools: no owner yet (row_of_q of length 0), the first rebuild lays them out
         self._pair_row, self._hist, self._touch, self._pool_free, self._pool_lo, self._pool_n_free = \
             empty_pool(N_HIST)
@@ -502,7 +502,8 @@ class Simulation:
             self.time += done * self.time_step
             if n_ev:
                 self._emit(self._event_buffer[:n_ev])
-            if reason in (STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD):
+            if reason in (STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD) and n_ev == self._event_buffer.shape[0]:
+                # only a full scan that filled the buffer can have left ended contacts uncollected
                 self._flush_pending_events()
             if reason == STOP_NAN:
                 raise SimulationUnstable(self._instability_message("a position or velocity became NaN"))

@@ -115,7 +115,12 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
                                    wall_pool_free, wall_pool_lo, wall_pool_n_free, wall_chunks, n_slots, particle_id,
                                    mass, time, events[n_events:])
             n_events += min(k, events.shape[0] - n_events)
-        full = n_events >= events.shape[0]
+        else:
+            k = 0
+        # the buffer is handed over while there is still room for twice this step's events: the
+        # lists' collection then never finds it too small (the full scan it would fall back to is
+        # serial over every pair)
+        full = n_events + 2 * k + 64 > events.shape[0]
         # why the block ends after this step, if it does (the displacement test is on the positions
         # this step's forces were computed at, as before the first half of the next step)
         reason = -1
