@@ -41,12 +41,11 @@ def test_elastic_frictionless_box_drifts_less_than_0p1_percent_over_1000_collisi
 
 @pytest.mark.parametrize("normal, rolling", [("hertz", "epsd2"), ("linear", "cdt"), ("hysteretic", "epsd")])
 def test_event_dissipation_equals_loss_of_mechanical_energy(normal, rolling):
-    # Velocity Verlet's kinetic energy differs from the exact one by O(dt^2 F^2/m) in each step of a
-    # multi-contact system, which the contact works cannot see: at 20 steps per contact (Hertz at 10 %
-    # of the Rayleigh time) the balance closes to 1-3 %, at 70 to 0.2-0.3 %. Resolve the contacts.
+    # at the default time step: the contact works are the integrator's own discrete work (Hertz
+    # closed to 1.2e-4 at 0.2 of the Rayleigh time; before the first and last steps of a contact
+    # spanned their whole drift it closed to 1-3 % at 0.1)
     mats = steel(e=0.5, mu=0.4, mur=0.05, youngs=1e9, kn=2e5 if normal != "hertz" else 0.0)
-    step = dict(time_step_fraction=0.03) if normal == "hertz" else dict(time_step=2e-6)
-    sim = make_sim(mats, normal, rolling=rolling, gravity=(0, 0, -9.81), **step)
+    sim = make_sim(mats, normal, rolling=rolling, gravity=(0, 0, -9.81))
     box_walls(sim)
     pos, vel = gas(speed=0.8)
     sim.add_particles(pos, R, "steel", velocities=vel)
@@ -56,7 +55,7 @@ def test_event_dissipation_equals_loss_of_mechanical_energy(normal, rolling):
     dissipated = sim.events.dissipated_energy + sim.contact_work_in_progress()
     assert len(sim.events) > 500
     assert loss > 0.5 * sim.kinetic_energy()  # a real test: most energy was lost
-    assert dissipated == pytest.approx(loss, rel=0.005)
+    assert dissipated == pytest.approx(loss, rel=0.001)
 
 
 def test_momentum_conserved_to_round_off_in_a_periodic_box():
