@@ -271,7 +271,7 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_
     else:
         cum = np.zeros(n + 1)
         np.cumsum(expected_pairs, out=cum[1:])
-        room = (SEARCH_HEADROOM * np.diff(cum[block_bounds]) + 16).astype(np.int64)
+        room = (SEARCH_HEADROOM * np.maximum(np.diff(cum[block_bounds]), 0.0) + 16).astype(np.int64)
         seg_lo = np.zeros(n_blocks + 1, np.int64)
         np.cumsum(room, out=seg_lo[1:])
         seg = np.empty(seg_lo[-1], PAIR_INDEX)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from millsim._validation import InputError, require_range
+from millsim.models.power import segment_half_angle
 
 
 def bed_solid_volume(filling, porosity, diameter, length):
@@ -66,17 +66,6 @@ def rock_sizes_equal_mass_per_log_size(solid_volume, smallest, largest, rng):
     return sizes[: np.searchsorted(cum, solid_volume) + 1]
 
 
-def _segment_share(h):
-    """Share of a unit disc below the level h - 1 (h in [0, 2] from the bottom): (acos(1-h) - (1-h) sqrt(2h-h^2)) / pi.
-
-    The same circular-segment law as models.power.segment_half_angle, in the height: kept as it was so
-    that the example runs recorded in VALIDATION.md replay bit for bit (a root found another way moves
-    the first candidates by 1e-13 m, and the charge's chaotic motion does the rest).
-    """
-    c = 1.0 - h
-    return (math.acos(c) - c * math.sqrt(max(0.0, 1.0 - c * c))) / math.pi
-
-
 def _points_in_disc_below(rho_max, y_top, rng, max_tries=64):
     """One uniform point per body in the disc |(x, y)| <= rho_max[i] with y <= y_top[i] (rejection in the bounding box)."""
     n = rho_max.size
@@ -118,8 +107,8 @@ def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_ro
     shifts = [0.0, length, -length] if periodic else [0.0]
     solid = float(np.sum(math.pi * diam**3 / 6.0))
     target = min(1.0, solid / (loose_packing * math.pi * r_inner**2 * length))  # share of the disc to fill
-    # the level whose circular segment below holds that share: A(h) / (pi R^2) with h = 1 + y / R
-    y_cap = r_inner * (brentq(lambda h: _segment_share(h) - target, 0.0, 2.0) - 1.0) if target < 1 else r_inner
+    # the chord whose circular segment below holds that share lies at y = -R cos(theta)
+    y_cap = r_inner if target >= 1 else -r_inner * math.cos(segment_half_angle(target)) if target > 0 else -r_inner
     for _ in range(max_rounds):
         if not todo:
             return out
