@@ -1,7 +1,7 @@
-"""Net power of the lab ball mill against speed and against contact stiffness (issue 3 validation).
+"""Net power of the lab ball mill against speed and against contact stiffness.
 
 Runs the embedded lab ball mill case (examples/lab_ball_mill.toml: 300 mm x 50 mm slice, 8 lifters,
-30 % of 10 mm balls) through millsim.case at several speeds, and at 0.5x and 2x the Young's modulus
+30 % of 10 mm balls) through the run layer (millsim.run) at several speeds, and at 0.5x and 2x the Young's modulus
 at 75 % of critical, and compares the net power with Hogg-Fuerstenau (DEM charge angle), Bond/Rowland,
 Morrell's C-model (net, and k P_net: what his gross power gives the charge)
 and the speed curve the literature expects (rising, a peak between 75 and 90 % of critical, falling;
@@ -16,50 +16,35 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
-import time
 from pathlib import Path
 
 import numpy as np
 
-from millsim.case import build_mill, default_case_text, load_case
-from millsim.mill import PowerLogger
-from millsim.models import bond_rowland_power, hogg_fuerstenau_power, morrell_charge_density, morrell_net_power
-from millsim.models.morrell import MORRELL_K
+from millsim.case import default_case
+from millsim.run import run_case
 
 OUT = Path(__file__).resolve().parent / "results"
 
 
 def run_one(speed_pct, youngs_scale, settle, warmup, measure):
-    text = default_case_text().replace('speed = "75 %Nc"', f'speed = "{speed_pct:g} %Nc"')
-    text = text.replace('youngs_modulus = "100 MPa"', f'youngs_modulus = "{100 * youngs_scale:g} MPa"')
-    case = load_case(text)
-    model = build_mill(case)
-    sim = model.sim
-    sim.events.keep = False
-    power = PowerLogger(model.drum_walls)
-    sim.attach(power, every=0.02)
-    t0 = time.perf_counter()
-    sim.run(settle)
-    model.start_rotation()
-    sim.run(warmup + measure)
-    omega = abs(case.angular_speed())
-    mean, se = power.mean_and_stderr(since=settle + warmup, period=2 * math.pi / omega)
-    com = np.asarray(power.com)[np.asarray(power.time) > settle + warmup].mean(axis=0)
-    alpha = math.degrees(math.atan2(com[0], -com[1]))
-    mass = float(sim.state.mass.sum())
-    phi = case.speed_fraction_critical()
-    # Morrell takes the share of the critical speed of the inside-liner diameter (this case uses D - d)
-    phi_d = omega / math.sqrt(2 * 9.81 / case.mill.diameter)
-    rho_b = case.materials[case.charge.ball_material].density
-    rho_c = morrell_charge_density(model.ball_filling, model.ball_filling, rho_b, rho_b, case.charge.porosity)
-    morrell = morrell_net_power(case.mill.diameter, model.length, model.ball_filling, min(phi_d, 1.5), rho_c).net_w
-    return dict(speed_pct=speed_pct, youngs_scale=youngs_scale, net_power_w=mean, stderr_w=se,
-                com_angle_deg=alpha, time_step_s=sim.time_step, wall_s=time.perf_counter() - t0,
-                hogg_fuerstenau_w=hogg_fuerstenau_power(mass, case.mill.diameter / 2, 0.30, omega,
-                                                        min(max(alpha, 0.0), 90.0)),
-                morrell_net_w=morrell, morrell_charge_w=MORRELL_K * morrell,
-                bond_rowland_w=bond_rowland_power(mass, case.mill.diameter, 0.30, phi) if phi < 1 else None)
+    """The embedded lab mill at ``speed_pct`` of critical and ``youngs_scale`` times its moduli, through the
+    run layer (settle, spin-up and warm-up, then whole revolutions averaged)."""
+    base = default_case()
+    overrides = {"operation.speed": f"{speed_pct:g} %Nc", "run.settle": f"{settle!r} s",
+                 "run.warmup": f"{warmup!r} s", "run.simulated": f"{warmup + measure!r} s", "run.vtk_every": "0 s",
+                 **{f"materials.{m}.youngs_modulus": f"{youngs_scale * base.materials[m].youngs_modulus:g} Pa"
+                    for m in base.materials}}
+    summary = run_case(base.with_overrides(overrides)).summary
+    checks = summary.model_cross_checks
+    # the models give kW for the whole mill: in W of the simulated slice, as the DEM power
+    to_slice_w = 1000.0 * summary.case_parameters["simulated_length"] / summary.case_parameters["length"]
+    return dict(speed_pct=speed_pct, youngs_scale=youngs_scale, net_power_w=summary.net_power_w,
+                stderr_w=summary.net_power_w_stderr, com_angle_deg=checks["dem_centre_of_mass_angle_deg"],
+                time_step_s=summary.time_step_s, wall_s=summary.wall_s,
+                hogg_fuerstenau_w=checks["hogg_fuerstenau_kw"] * to_slice_w,
+                morrell_net_w=checks["morrell_belly_kw"] * to_slice_w,
+                morrell_charge_w=checks["morrell_charge_power_kw"] * to_slice_w,
+                bond_rowland_w=checks["bond_rowland_kw"] * to_slice_w if "bond_rowland_kw" in checks else None)
 
 
 def main(argv=None):

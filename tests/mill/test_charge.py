@@ -63,3 +63,60 @@ def test_a_charge_that_does_not_fit_loosely_raises_its_level_until_it_fits():
         place_randomly(d, r_inner, length, rng, loose_packing=0.0)
     # still weighted to the bottom: a uniform placement in the disc would centre on y = 0
     assert pos[:, 1].mean() < -0.1 * r_inner
+
+
+def _ball_mill(filling, slice_length="200 mm", **extra):
+    from millsim.case import default_case
+
+    return default_case().with_overrides({
+        "mill.diameter": "800 mm", "mill.length": "1.2 m", "mill.slice_length": slice_length,
+        "liner.count": 12, "liner.height": "40 mm", "liner.top_width": "40 mm",
+        "charge.ball_sizes": ["15 mm"], "charge.ball_filling": filling, **extra})
+
+
+@pytest.mark.parametrize("slice_length", ["200 mm", None])
+def test_a_45_percent_ball_filling_of_15_mm_balls_fits_an_800_mm_mill(slice_length):
+    """The fullest ball mills run at J_b = 0.45: 0.27 of the drum is steel, more than random placement
+    reaches inside the lifter tips. The lattice places every ball, without overlap, inside the tips
+    (and clear of the end walls of a full-length mill)."""
+    from millsim.case import build_mill
+
+    case = _ball_mill(0.45, slice_length, **({} if slice_length else {"mill.length": "200 mm"}))
+    model = build_mill(case)
+    st = model.sim.state
+    n = int(round(0.45 * 0.6 * math.pi * 0.4**2 * 0.2 / (math.pi * 0.015**3 / 6)))
+    assert len(st) == n == 15360
+    assert model.ball_filling == pytest.approx(0.45, rel=1e-3)
+    assert np.all(np.hypot(st.position[:, 0], st.position[:, 1]) <= 0.36 - 0.0075 + 1e-12)
+    if slice_length is None:
+        assert np.all((st.position[:, 2] >= 0.0075) & (st.position[:, 2] <= 0.2 - 0.0075))
+    else:
+        assert np.all((st.position[:, 2] >= 0) & (st.position[:, 2] < 0.2))
+    _check_no_overlap(st.position, st.radius, 0.2 if slice_length else 1e3)
+
+
+def test_a_50_percent_total_filling_of_balls_and_rocks_fits_and_puts_the_largest_lowest():
+    from millsim.mill.charge import place_on_lattice
+
+    rng = np.random.default_rng(1)
+    r_inner, length = 0.36, 0.2
+    balls = np.full(8000, 0.015)
+    rocks = np.full(int(0.05 * 0.6 * math.pi * 0.4**2 * length / (math.pi * 0.01**3 / 6)), 0.01)
+    d = np.concatenate([balls, rocks])
+    pos = place_on_lattice(d, r_inner, length, rng)
+    _check_no_overlap(pos, d / 2, length)
+    assert np.all(np.hypot(pos[:, 0], pos[:, 1]) <= r_inner - d / 2 + 1e-12)
+    # size groups fill rows from the bottom: every rock sits above every ball
+    assert pos[8000:, 1].min() > pos[:8000, 1].max()
+
+
+def test_random_placement_stays_the_default_where_the_bed_fits_loosely():
+    """The embedded lab mill (J_b = 0.3 of 10 mm balls in a 300 mm drum: 0.21 of the disc inside the lifter
+    tips is steel) keeps its random start."""
+    from millsim.case import build_mill, default_case
+
+    st = build_mill(default_case()).sim.state
+    random = build_mill(default_case().with_overrides({"charge.placement": "random"})).sim.state
+    assert len(st) == 1215 and np.array_equal(st.position, random.position)
+    lattice = build_mill(default_case().with_overrides({"charge.placement": "lattice"})).sim.state
+    assert len(lattice) == 1215 and not np.allclose(np.sort(lattice.position[:, 1]), np.sort(st.position[:, 1]))

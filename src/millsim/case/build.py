@@ -11,7 +11,16 @@ from millsim._validation import InputError
 from millsim.case.schema import G, Case
 from millsim.dem import ContactModel, Materials, Plane, Rotation, Simulation, TriangleMesh
 from millsim.geometry import cone_end_mesh, lifter_liner_profile, profile_mesh, wave_liner_profile
-from millsim.mill.charge import ball_counts, bed_solid_volume, place_randomly, rock_sizes_equal_mass_per_log_size
+from millsim.mill.charge import (
+    ball_counts,
+    bed_solid_volume,
+    place_on_lattice,
+    place_randomly,
+    rock_sizes_equal_mass_per_log_size,
+)
+
+BYTES_PER_PARTICLE = 1000  # what the engine holds per particle, with room (500-700 B measured, VALIDATION.md)
+LOOSE_SOLIDS_FRACTION = 0.25  # random placement fits a bed up to about this solids fraction of the disc
 from millsim.mill.drum import DrumSpinUp
 
 
@@ -109,6 +118,7 @@ def build_mill(case: Case) -> MillModel:
         for point, normal in (((0, 0, 0), (0, 0, 1)), ((0, 0, length), (0, 0, -1))):
             drum.append(sim.add_wall(Plane(point, normal, liner.material, rotation=Rotation((0, 0, 0), (0, 0, 1), 0.0),
                                            name="end wall")))
+    check_charge_size(case)
     rng = np.random.default_rng(case.run.seed)
     diam, material, kind = [], [], []
     if charge.ball_filling > 0:
@@ -127,7 +137,12 @@ def build_mill(case: Case) -> MillModel:
     if not diam:
         raise InputError("the charge is empty: raise charge.ball_filling or charge.ore_filling")
     diam = np.asarray(diam)
-    pos = place_randomly(diam, r_inner, length, rng, periodic=periodic)
+    placement = charge.placement
+    if placement == "auto":
+        solids = float(np.sum(math.pi * diam**3 / 6.0)) / (math.pi * r_inner**2 * length)
+        placement = "random" if solids <= LOOSE_SOLIDS_FRACTION else "lattice"
+    place = place_randomly if placement == "random" else place_on_lattice
+    pos = place(diam, r_inner, length, rng, periodic=periodic)
     pos[:, 2] += z0  # the charge starts in the belly
     material = np.asarray(material)
     kind = np.asarray(kind)
@@ -140,6 +155,38 @@ def build_mill(case: Case) -> MillModel:
     vol = math.pi * diam**3 / 6
     return MillModel(case, sim, drum, length, float(vol[kind == "ball"].sum() / v), float(vol[kind == "rock"].sum() / v),
                      z_belly=z0)
+
+
+def estimated_body_count(case: Case):
+    """Balls and rocks the charge of ``case`` will hold (rocks: the expected count of the equal-mass-per-log-size
+    distribution, whose mean body volume is pi/6 * 3 ln(d_max/d_min) / (d_min^-3 - d_max^-3))."""
+    mill, charge = case.mill, case.charge
+    length = case.simulated_length()
+    n = 0.0
+    if charge.ball_filling > 0:
+        n += float(ball_counts(bed_solid_volume(charge.ball_filling, charge.porosity, mill.diameter, length),
+                               charge.ball_sizes, charge.fractions).sum())
+    if charge.ore_filling > 0:
+        lo, hi = charge.ore_size_range
+        mean_d3 = lo**3 if math.isclose(lo, hi) else 3 * math.log(hi / lo) / (lo**-3 - hi**-3)
+        n += bed_solid_volume(charge.ore_filling, charge.porosity, mill.diameter, length) / (math.pi / 6 * mean_d3)
+    return int(round(n))
+
+
+def check_charge_size(case: Case, memory_bytes=None):
+    """Refuse, before anything is allocated, a charge whose particles would not fit in memory (``memory_bytes``,
+    default this machine's) or in the engine's 32-bit neighbour indices."""
+    import os
+
+    n = estimated_body_count(case)
+    need = n * BYTES_PER_PARTICLE
+    if memory_bytes is None:
+        memory_bytes = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if n >= 2**31 - 1 or need > 0.8 * memory_bytes:
+        raise InputError(f"the charge would hold about {n:,} particles and need about {need / 1e9:,.3g} GB "
+                         f"(this machine has {memory_bytes / 1e9:.3g} GB); simulate a shorter mill.slice_length, "
+                         f"larger charge.ball_sizes or charge.ore_size_range, or a lower filling")
+    return n
 
 
 def liner_profile(case: Case):

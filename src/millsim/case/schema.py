@@ -15,10 +15,10 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo, model_validator
 
+from millsim.constants import G
 from millsim._validation import InputError
 from millsim.case.quantities import format_quantity, parse_quantity, parse_speed
 
-G = 9.81
 
 
 def _quantity(unit):
@@ -164,6 +164,10 @@ class Charge(_Section):
     ore_distribution: Literal["equal-mass-per-log-size"] = "equal-mass-per-log-size"
     ore_material: str = "ore"
     porosity: float = Field(0.40, description="bed porosity of both beds")
+    placement: Literal["auto", "random", "lattice"] = Field(
+        "auto", description="where the bodies start: random (low in the drum, a loose bed that settles), lattice "
+                            "(square lattices from the bottom up, largest lowest: any filling fits) or auto "
+                            "(random where the bed fits loosely, lattice otherwise)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -407,6 +411,10 @@ class Case(_Section):
     def simulated_length(self):
         return self.mill.slice_length if self.mill.slice_length is not None else self.mill.length
 
+    def with_overrides(self, overrides):
+        """A new case with fields replaced by dotted name (see :func:`case_with_overrides`)."""
+        return case_with_overrides(self, overrides)
+
     # --- files
     def resolved_toml(self):
         """The case with every default filled in, units written out, as TOML text."""
@@ -443,6 +451,20 @@ def _with_units(model):
     return out
 
 
+def _validated(data, origin):
+    """A :class:`Case` from parsed TOML data; errors name the field, the value and the valid range."""
+    try:
+        return Case.model_validate(data)
+    except ValidationError as err:
+        lines = []
+        for e in err.errors():
+            loc = ".".join(str(p) for p in e["loc"])
+            msg = e["msg"].removeprefix("Value error, ")
+            got = "" if "input" not in e or isinstance(e["input"], dict) else f" (got {e['input']!r})"
+            lines.append(f"  {loc + ': ' if loc else ''}{msg}{got}")
+        raise InputError(f"{origin} has {len(lines)} invalid field(s):\n" + "\n".join(lines)) from None
+
+
 def load_case(source):
     """A :class:`Case` from a TOML file path or TOML text; errors name the field, the value and the valid range."""
     if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and source.endswith(".toml")):
@@ -456,20 +478,92 @@ def load_case(source):
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise InputError(f"{origin} is not valid TOML: {err}") from None
-    try:
-        case = Case.model_validate(data)
-    except ValidationError as err:
-        lines = []
-        for e in err.errors():
-            loc = ".".join(str(p) for p in e["loc"])
-            msg = e["msg"].removeprefix("Value error, ")
-            got = "" if "input" not in e or isinstance(e["input"], dict) else f" (got {e['input']!r})"
-            lines.append(f"  {loc + ': ' if loc else ''}{msg}{got}")
-        raise InputError(f"{origin} has {len(lines)} invalid field(s):\n" + "\n".join(lines)) from None
+    case = _validated(data, origin)
     if case.liner.type == "stl" and isinstance(source, (str, Path)) and origin != "case":
         if not case.liner.stl.is_absolute():
             case.liner.stl = (Path(origin).parent / case.liner.stl).resolve()
     return case
+
+
+def _set_dotted(data, model_type, name, value):
+    """Set ``data[a][b]... = value`` for the dotted field ``name``, checking each part against the schema."""
+    parts = name.split(".")
+    node, kind = data, model_type
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        where = ".".join(parts[:depth]) or "the case"
+        if isinstance(kind, type) and issubclass(kind, BaseModel):
+            if part not in kind.model_fields:
+                raise InputError(f"override {name!r}: {part!r} is not a field of {where}; valid fields: "
+                                 f"{', '.join(kind.model_fields)}")
+            annotation = kind.model_fields[part].annotation
+            sub = _model_in(annotation)
+            if last:
+                _put(node, part, value)
+                return
+            node = node.setdefault(part, {} if sub is not list else [])
+            kind = sub if sub is not None else annotation
+            if sub is None:
+                raise InputError(f"override {name!r}: {where}.{part} is a value, not a section")
+        elif kind is dict:  # materials.NAME
+            node = node.setdefault(part, {})
+            kind = Material
+            if last:
+                raise InputError(f"override {name!r}: name a field of the material, e.g. {name}.density")
+        elif kind is list:  # contacts.K
+            if not part.isdigit() or int(part) >= len(node):
+                raise InputError(f"override {name!r}: {part!r} is not a contact pair index; valid: 0 to "
+                                 f"{len(node) - 1}")
+            node = node[int(part)]
+            kind = ContactPair
+            if last:
+                raise InputError(f"override {name!r}: name a field of the contact pair, e.g. {name}.friction")
+
+
+def _model_in(annotation):
+    """What a field holds, for walking dotted names: a section model, dict (materials), list (contacts) or None."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    origin = getattr(annotation, "__origin__", None)
+    if origin is dict:
+        return dict
+    if origin is list and any(isinstance(a, type) and issubclass(a, BaseModel) for a in annotation.__args__):
+        return list
+    return None
+
+
+def _put(node, key, value):
+    if value is None:
+        node.pop(key, None)  # back to the default
+    else:
+        node[key] = list(value) if isinstance(value, tuple) else value
+
+
+def case_with_overrides(case, overrides):
+    """``case`` with fields replaced by dotted name, validated as a case file is (units written as in the file).
+
+    ``{"operation.speed": "80 %Nc", "charge.ball_sizes": ["40 mm"], "materials.steel.density": "7850 kg/m3",
+    "contacts.0.friction": 0.3, "run.seed": 3}``; None restores a field's default. An unknown name or an
+    invalid value is refused naming the field and what is valid.
+    """
+    import copy
+
+    if not hasattr(overrides, "items"):
+        raise InputError(f"overrides = {overrides!r} is invalid: give a mapping of dotted field names to values")
+    data = copy.deepcopy(_with_units(case))
+    given = set(overrides)
+    # fields that validation derives from others: a resolved case states them, an override recomputes them
+    if "liner.face_angle" in given and "liner.base_width" not in given:
+        data.get("liner", {}).pop("base_width", None)
+    if data.get("charge", {}).get("ball_charge") == "seasoned" or overrides.get("charge.ball_charge") == "seasoned":
+        for derived in ("ball_sizes", "ball_mass_fractions"):
+            if f"charge.{derived}" not in given:
+                data.get("charge", {}).pop(derived, None)
+    for name, value in overrides.items():
+        if not isinstance(name, str) or not name:
+            raise InputError(f"override {name!r} is invalid: field names are dotted strings, e.g. 'operation.speed'")
+        _set_dotted(data, Case, name, value)
+    return _validated(data, "overrides " + ", ".join(f"{k}={v!r}" for k, v in overrides.items()))
 
 
 def case_json_schema():

@@ -153,6 +153,43 @@ def rayleigh_time_step(radius, density, shear_modulus, poisson_ratio):
     return math.pi * radius * math.sqrt(density / shear_modulus) / (0.1631 * poisson_ratio + 0.8766)
 
 
+@njit(cache=True)
+def _reference_contact_force(d, v, hertz, gamma_d):
+    """Dimensionless head-on contact force of :func:`achieved_restitution` (unit mass, unit approach speed)."""
+    dd = max(d, 0.0)
+    if hertz:
+        return 4.0 / 3.0 * dd**1.5 + 2.0 * math.sqrt(5.0 / 6.0) * gamma_d * math.sqrt(2.0) * dd**0.25 * v
+    return dd + 2.0 * gamma_d * v
+
+
+@njit(cache=True)
+def _reference_rebound_speed(gamma_d, hertz, limit_force, h):
+    """Integrate the dimensionless contact from first touch (d = 0, v = 1) by RK4 with step ``h``; the rebound
+    speed where the overlap returns to 0 or, with ``limit_force``, where the force would turn attractive
+    (interpolated within the step). NaN if the contact has not ended by t = 100."""
+    d, v = 0.0, 1.0
+    f = _reference_contact_force(d, v, hertz, gamma_d)
+    t = 0.0
+    while t < 100.0:
+        k1d, k1v = v, -f
+        k2d, k2v = v + 0.5 * h * k1v, -_reference_contact_force(d + 0.5 * h * k1d, v + 0.5 * h * k1v, hertz, gamma_d)
+        k3d, k3v = v + 0.5 * h * k2v, -_reference_contact_force(d + 0.5 * h * k2d, v + 0.5 * h * k2v, hertz, gamma_d)
+        k4d, k4v = v + h * k3v, -_reference_contact_force(d + h * k3d, v + h * k3v, hertz, gamma_d)
+        d1 = d + h / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d)
+        v1 = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        f1 = _reference_contact_force(d1, v1, hertz, gamma_d)
+        t += h
+        if d1 <= 0.0:
+            return -(v + d / (d - d1) * (v1 - v))
+        if limit_force and f1 <= 0.0 < f:
+            return -(v + f / (f - f1) * (v1 - v))
+        d, v, f = d1, v1, f1
+    return np.nan
+
+
+REFERENCE_CONTACT_STEP = 5e-5  # of the dimensionless time: e within 5e-7 of an rtol 1e-11 DOP853 integration
+
+
 def achieved_restitution(gamma_d, normal="hertz", limit_force=True):
     """Restitution that a head-on contact with damping ratio gamma_d really gives, by integrating it.
 
@@ -160,66 +197,30 @@ def achieved_restitution(gamma_d, normal="hertz", limit_force=True):
     Hertz with damping proportional to sqrt(S_n m*) (so to delta^(1/4)), and for either law when the
     attractive end of the force is clipped (limit_force), e still depends on gamma_d only (not on the
     impact speed or the stiffness; Tsuji et al. 1992), but differs from that formula (Thornton et al.
-    2013): it is computed here from the dimensionless equation of motion.
+    2013): it is computed here from the dimensionless equation of motion (RK4, compiled). A contact so
+    overdamped that it never ends gives 0.
     """
-    from scipy.integrate import solve_ivp
-
     if gamma_d <= 0.0:
         return 1.0
-    if normal == "hertz":
-        k, c = 4.0 / 3.0, 2.0 * math.sqrt(5.0 / 6.0) * gamma_d * math.sqrt(2.0)
-
-        def force(d, v):
-            d = max(d, 0.0)
-            return k * d**1.5 + c * d**0.25 * v
-        t_end = 20.0
-    else:
-        k, c = 1.0, 2.0 * gamma_d
-
-        def force(d, v):
-            return k * max(d, 0.0) + c * v
-        t_end = 20.0 * math.pi
-
-    def rhs(t, y):
-        return [y[1], -force(y[0], y[1])]
-
-    def separated(t, y):
-        return y[0]
-    separated.terminal, separated.direction = True, -1
-
-    def force_zero(t, y):
-        return force(y[0], y[1]) if t > 1e-9 else 1.0
-    force_zero.terminal, force_zero.direction = True, -1
-    events = [separated, force_zero] if limit_force else [separated]
-    sol = solve_ivp(rhs, (0.0, t_end), [0.0, 1.0], method="DOP853", rtol=1e-11, atol=1e-13, events=events,
-                    max_step=0.01)
-    for ev in sol.y_events:
-        if len(ev):
-            return float(-ev[0][1])
-    raise RuntimeError("the reference contact did not end")
+    e = _reference_rebound_speed(float(gamma_d), normal == "hertz", bool(limit_force), REFERENCE_CONTACT_STEP)
+    return 0.0 if not math.isfinite(e) else max(float(e), 0.0)
 
 
-_CALIBRATION = {}
+MAX_DAMPING_RATIO = 6.0
 
 
 def damping_ratio_for_restitution(e, normal="hertz", limit_force=True):
-    """The damping ratio gamma_d that gives restitution ``e`` exactly for this law (inverse of
-    :func:`achieved_restitution`, from a tabulation cached per law). The hysteretic law needs none."""
-    from scipy.interpolate import PchipInterpolator
+    """The damping ratio gamma_d that gives restitution ``e`` exactly for this law: the root of
+    :func:`achieved_restitution` (gamma_d) = e in [0, 6] (Brent's method, to 1e-10). The hysteretic law needs none."""
+    from scipy.optimize import brentq
 
     if e >= 1.0:
         return 0.0
     if normal == "linear" and not limit_force:
         return damping_ratio_from_restitution(e)
-    key = (normal, bool(limit_force))
-    if key not in _CALIBRATION:
-        g = np.concatenate([np.linspace(0.0, 0.3, 61)[1:], np.linspace(0.3, 1.0, 71)[1:], np.geomspace(1.0, 6.0, 40)[1:]])
-        es = np.array([achieved_restitution(x, normal, limit_force) for x in g])
-        g = np.concatenate([[0.0], g])
-        es = np.concatenate([[1.0], es])
-        order = np.argsort(es)
-        _CALIBRATION[key] = (PchipInterpolator(es[order], g[order]), es.min())
-    interp, e_min = _CALIBRATION[key]
+    e_min = achieved_restitution(MAX_DAMPING_RATIO, normal, limit_force)
     if e < e_min:
-        raise ValueError(f"restitution {e} is below what this law reaches ({e_min:.3g}) with damping ratio <= 6")
-    return float(interp(e))
+        raise ValueError(f"restitution {e} is below what this law reaches ({e_min:.3g}) with damping ratio <= "
+                         f"{MAX_DAMPING_RATIO:g}")
+    return float(brentq(lambda g: achieved_restitution(g, normal, limit_force) - e, 0.0, MAX_DAMPING_RATIO,
+                        xtol=1e-10))

@@ -8,29 +8,19 @@ wrote it.
 
 from __future__ import annotations
 
-import os
 import pickle
-import tempfile
 from pathlib import Path
 
 from millsim._validation import InputError
+from millsim.io.atomic import atomic_path
 
-FORMAT = 1
+FORMAT = 2  # 2: the pickled object is a millsim.run.MillRun
 
 
 def write_checkpoint(path, obj, version):
     """Pickle ``obj`` to ``path`` atomically (a temporary file in the same folder, then a rename)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            pickle.dump({"format": FORMAT, "millsim_version": version, "state": obj}, f,
-                        protocol=pickle.HIGHEST_PROTOCOL)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        pickle.dump({"format": FORMAT, "millsim_version": version, "state": obj}, f, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def read_checkpoint(path, version):

@@ -153,3 +153,58 @@ def place_randomly(diam, r_inner, length, rng, periodic=True, batch=2000, max_ro
         todo = [i for i in todo if i not in done]
     raise InputError(f"the charge ({diam.size} bodies) does not fit inside the lifter tips at random: lower the "
                      f"filling or simulate a longer slice")
+
+
+def place_on_lattice(diam, r_inner, length, rng, periodic=True, spacing=1.04, jitter=0.02):
+    """Positions on square lattices filling the disc of radius ``r_inner`` from the bottom up, largest bodies lowest.
+
+    Bodies are taken in size groups (within a factor 0.8 of the largest left); each group fills rows of a
+    square lattice of pitch ``spacing`` x its largest diameter in x, y and z, row by row from where the
+    group below ended, each row's sites inside the disc at ``r_inner`` less the radius. With ``periodic`` the
+    z sites span [0, length) evenly, otherwise [r, length - r]. Each body is moved by up to ``jitter`` of its
+    diameter at random in x, y and z (a perfect lattice settles into layers that never mix), which keeps
+    gaps > 0 for ``spacing`` > 1 + 2 ``jitter``. A simple cubic lattice holds a solids fraction of
+    pi / (6 spacing^3) = 0.47: beds of any filling a mill runs at (J up to 0.5, 0.3 of it solids) fit.
+    """
+    require_range("spacing", spacing, 1.0, 2.0, low_open=True)
+    require_range("jitter", jitter, 0.0, 0.5 * (spacing - 1.0), high_open=True)
+    diam = np.asarray(diam, float)
+    order = np.argsort(-diam, kind="stable")
+    out = np.zeros((diam.size, 3))
+    y_floor = -r_inner  # the lowest centre height the next group may use is above this
+    i = 0
+    while i < order.size:
+        d_group = diam[order[i]]
+        group = order[i:][diam[order[i:]] >= 0.8 * d_group]
+        a, r = spacing * d_group, d_group / 2
+        r_clear = r * (1 + 2 * jitter)  # a centre this far from a wall keeps clear of it, jitter included
+        if periodic:
+            nz = max(1, int(length // a))
+            z_sites = (np.arange(nz) + 0.5) * length / nz
+        else:
+            if length < 2 * r_clear:
+                raise InputError(f"a body of {d_group * 1e3:.4g} mm does not fit a {length * 1e3:.4g} mm long mill")
+            nz = int((length - 2 * r_clear) // a) + 1
+            z_sites = r_clear + np.arange(nz) * ((length - 2 * r_clear) / max(nz - 1, 1))
+        rho = r_inner - r_clear  # the farthest a centre may sit from the axis
+        y = y_floor + r_clear
+        sites = []
+        need = group.size
+        while need > 0:
+            if y > rho:
+                raise InputError(f"the charge ({diam.size} bodies) does not fit inside the lifter tips on a lattice: "
+                                 f"lower the filling")
+            half = math.sqrt(max(rho * rho - y * y, 0.0))
+            x = np.arange(-half, half + 1e-12, a)
+            x = x - 0.5 * (x[-1] + x[0]) if x.size else x  # centred in the row
+            row = np.array([(xx, y, zz) for zz in z_sites for xx in x]).reshape(-1, 3)
+            sites.append(row)
+            need -= row.shape[0]
+            y += a
+        sites = np.vstack(sites)[:group.size]
+        out[group] = sites + d_group * jitter * (2 * rng.random((group.size, 3)) - 1)
+        if periodic:
+            out[group, 2] = np.mod(out[group, 2], length)
+        y_floor = sites[:, 1].max() + r_clear
+        i += group.size
+    return out

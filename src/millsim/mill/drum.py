@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from millsim.constants import G
 from millsim._validation import InputError, require_positive, require_range
 from millsim.dem import ContactModel, Materials, Simulation
 from millsim.geometry import lifter_liner_mesh
 
-G = 9.81
 
 
 def critical_speed(diameter, ball_diameter=0.0):

@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from millsim.constants import G
 from millsim._validation import InputError, require_nonnegative, require_positive, require_range
 
-G = 9.81
 WATER_DENSITY = 1000.0  # kg/m3
 GRATE_SLURRY_TOE = 3.395  # rad: Morrell's slurry toe of grate-discharge mills
 MORRELL_K = 1.26  # Morrell's lumped factor from net to gross power (industrial mills)

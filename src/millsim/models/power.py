@@ -10,9 +10,9 @@ import math
 
 from scipy.optimize import brentq
 
+from millsim.constants import G
 from millsim._validation import require_positive, require_range
 
-G = 9.81
 
 
 def critical_speed_rpm(diameter):

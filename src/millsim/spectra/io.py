@@ -3,29 +3,19 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
+from millsim.io.atomic import atomic_path, write_json_atomic
 from millsim.spectra.spectra import MEASURES
 
 
 def write_spectra_netcdf(ds, path):
     """Write the spectra Dataset to netCDF4 (h5netcdf engine) atomically: a temporary file, then rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    os.close(fd)
-    try:
-        clean = ds.copy()
-        clean.attrs = {k: (json.dumps(v) if isinstance(v, (dict, list, tuple)) else v) for k, v in ds.attrs.items()}
+    clean = ds.copy()
+    clean.attrs = {k: (json.dumps(v) if isinstance(v, (dict, list, tuple)) else v) for k, v in ds.attrs.items()}
+    with atomic_path(path) as tmp:
         clean.to_netcdf(tmp, engine="h5netcdf")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def read_spectra_netcdf(path):
@@ -70,9 +60,4 @@ def spectra_summary(ds):
 
 
 def write_spectra_summary(ds, path):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(spectra_summary(ds), f, indent=2)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    write_json_atomic(path, spectra_summary(ds))

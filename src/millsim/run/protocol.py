@@ -1,0 +1,151 @@
+"""The phases of a mill run: settle, warm-up (with the drum's spin-up), record, tail.
+
+A protocol is a list of phases run in order by :class:`~millsim.run.MillRun`. Each phase says how
+many steps it wants when it begins (:meth:`Phase.begin`), may end early after any chunk of steps
+(:meth:`Phase.after_chunk`), and hands what it made to the run when it ends (:meth:`Phase.end`).
+Phases hold their settings; what they measure lives on the run, so that a checkpoint of the run
+holds everything.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from millsim._validation import InputError
+
+
+def time_step(sim):
+    """The simulation's time step (s), setting the engine up first if it is not yet."""
+    sim.run(steps=0)
+    return sim.time_step
+
+
+class Phase:
+    """One part of a run's protocol (override :meth:`begin`; the others default to "nothing")."""
+
+    name = "phase"
+
+    def begin(self, run):
+        """Start the phase; returns the number of steps it wants."""
+        raise NotImplementedError
+
+    def after_chunk(self, run):
+        """Called after each chunk of steps; True ends the phase now."""
+        return False
+
+    def end(self, run):
+        """The phase's steps are done."""
+
+
+@dataclass
+class Settle(Phase):
+    """The charge settles at rest under gravity for ``duration_s``; starts at t = 0, ends with the drum still."""
+
+    duration_s: float
+    name = "settle"
+
+    def begin(self, run):
+        return int(round(self.duration_s / time_step(run.simulation)))
+
+
+@dataclass
+class WarmUp(Phase):
+    """The drum starts (its speed ramped from rest over ``spin_up_s``) and turns until the charge is steady.
+
+    Fixed (``duration_s``): ends ``duration_s`` after the start of rotation. Automatic (``duration_s``
+    None): ends when the centre of mass and the power are steady (:func:`~millsim.mill.charge_motion.warmed_up`:
+    three half-revolution windows within 1 % of D and 5 % of the power), or at ``max_s``. The run's
+    ``warmup_s`` and ``warmup_steady`` say which.
+    """
+
+    duration_s: float | None
+    max_s: float
+    spin_up_s: float
+    name = "warm-up"
+
+    def begin(self, run):
+        run.model.start_rotation(self.spin_up_s)
+        run.rotation_started_at = run.simulation.time
+        return int(round((self.max_s if self.duration_s is None else self.duration_s) / time_step(run.simulation)))
+
+    def after_chunk(self, run):
+        if self.duration_s is not None:
+            return False
+        from millsim.mill.charge_motion import warmed_up
+
+        p = run.power
+        if warmed_up(p.time, p.com, p.power_w, run.rotation_started_at + self.spin_up_s, run.period / 2,
+                     0.01 * run.case.mill.diameter):
+            run.warmup_steady = True
+            return True
+        return False
+
+    def end(self, run):
+        run.warmup_s = run.simulation.time - run.rotation_started_at
+        if self.duration_s is None:
+            run.say("info", f"warm-up: steady after {run.warmup_s:.2f} s of rotation" if run.warmup_steady else
+                    f"warm-up: not steady after {run.warmup_s:.2f} s of rotation (run.warmup_max); collecting from "
+                    f"here anyway")
+
+
+@dataclass
+class Record(Phase):
+    """Collision energy spectra, the charge shape (toe and shoulder) and the mean velocity field over whole
+    revolutions, from the end of the warm-up until ``rotation_s`` after the start of rotation (one
+    part-revolution batch when less than a revolution is left). Ends with the last whole batch."""
+
+    rotation_s: float
+    name = "record"
+
+    def begin(self, run):
+        from millsim.mill.charge_motion import ChargeShape, VelocityField
+        from millsim.spectra import SpectraRecorder
+
+        case, sim = run.case, run.simulation
+        left = self.rotation_s - run.warmup_s
+        run.n_rev, run.batch = int(left / run.period + 1e-9), run.period
+        if run.n_rev < 1:
+            run.batch, run.n_rev = left, 1
+            run.say("note", f"{left:.3g} s after the warm-up is less than one revolution ({run.period:.3g} s); "
+                            f"the spectra cover that part-revolution only")
+        d_max = float(2 * sim.state.radius.max())
+        r_tips = case.mill.diameter / 2 - (case.liner.height if case.liner.type in ("lifters", "wave") else 0.0)
+        run.shape = ChargeShape(max(0.0, r_tips - 2 * d_max), case.mill.diameter / 2,
+                                clockwise=case.operation.direction == "clockwise")
+        every = min(0.05, run.period / 20)
+        sim.attach(run.shape, every=every)
+        run.velocity = VelocityField(case.mill.diameter / 2, run.model.length, n=40)
+        sim.attach(run.velocity, every=every)
+        store = run.output / "events.h5" if case.run.record_events and run.output is not None else None
+        run.recorder = SpectraRecorder(sim, run.batch, mill_radius=case.mill.diameter / 2, store=store,
+                                       attrs=dict(case=case.name, case_hash=run.case_hash, seed=case.run.seed))
+        return run.recorder.steps_for_batches(run.n_rev)
+
+    def end(self, run):
+        run.spectra = run.recorder.finish()
+        run.recorder = None
+
+
+@dataclass
+class Tail(Phase):
+    """Whatever is left until ``end_time_s`` (s of simulated time), with nothing collected but the power trace."""
+
+    end_time_s: float
+    name = "tail"
+
+    def begin(self, run):
+        sim = run.simulation
+        return int(round((self.end_time_s - sim.time) / time_step(sim)))
+
+
+def default_protocol(case):
+    """The protocol of ``case.run``: settle, warm-up (fixed or automatic, with the spin-up), record, tail."""
+    rs = case.run
+    if not (math.isfinite(rs.simulated) and rs.simulated > 0):
+        raise InputError(f"run.simulated = {rs.simulated!r} is invalid: it must be > 0 (s)")
+    auto = rs.warmup == "auto"
+    return [Settle(rs.settle),
+            WarmUp(None if auto else rs.warmup, rs.warmup_max, case.spin_up_time()),
+            Record(rs.simulated),
+            Tail(rs.settle + rs.simulated)]

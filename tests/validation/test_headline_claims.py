@@ -1,0 +1,62 @@
+"""The headline claims of VALIDATION.md, run in full: ``pytest -m validate`` (about 20 minutes on 2 cores).
+
+Each test runs what VALIDATION.md reports and asserts the tolerance stated there: the drum-slice bench
+cases against LIGGGHTS 3.8's powers (../shared/bench/README.md), the example mills against Morrell's
+C-model, and the power's insensitivity to contact stiffness.
+"""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.validate
+
+ROOT = Path(__file__).parents[2]
+
+
+def _bench(*args):
+    """The last line of ``benchmarks/drum_slice.py ARGS`` (its JSON result)."""
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "drum_slice.py"), *args], capture_output=True,
+                         text=True, timeout=1800, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+# LIGGGHTS 3.8 on 2 ranks, W per metre of slice (../shared/bench/README.md). Case M's layered lattice is not
+# here: LIGGGHTS keeps that start's z layers, millsim's charge mixes out of them (VALIDATION.md, case M).
+@pytest.mark.parametrize("case, start, liggghts_w_per_m", [
+    ("S", "layered", 3105.0),
+    ("S", "z-jittered", 3858.0),
+    ("M", "z-jittered", 3878.0),
+])
+def test_drum_slice_power_agrees_with_liggghts_within_3_percent(case, start, liggghts_w_per_m):
+    result = _bench("--case", case, *(["--z-jitter"] if start == "z-jittered" else []))
+    assert result["power_w_per_m"] == pytest.approx(liggghts_w_per_m, rel=0.03)
+
+
+# the example mills: DEM net power against Morrell's k P_net (what a shell torque measures), within 15 %
+@pytest.mark.parametrize("example", ["lab_ball_mill.toml", "pilot_sag_seed000.toml", "sag_5250x500_seed002.toml",
+                                     "sag_34x17ft_slice_seed001.toml"])
+def test_example_mill_power_within_15_percent_of_morrell(example, tmp_path):
+    from millsim.case import load_case
+    from millsim.run import run_case
+
+    case = load_case(ROOT / "examples" / example).with_overrides({"run.vtk_every": "0 s"})
+    summary = run_case(case).summary
+    assert summary.model_cross_checks["dem_over_morrell_charge_power"] == pytest.approx(1.0, abs=0.15)
+
+
+def test_lab_mill_power_is_insensitive_to_contact_stiffness():
+    """Young's modulus 0.5x and 2x of the embedded lab mill's 100 MPa: the net power within 5 %."""
+    from millsim.case import default_case
+    from millsim.run import run_case
+
+    base = default_case().with_overrides({"run.vtk_every": "0 s", "run.warmup": "1.5 s", "run.simulated": "4 s"})
+    power = {}
+    for factor in (0.5, 1.0, 2.0):
+        modulus = {f"materials.{m}.youngs_modulus": f"{factor * 100:g} MPa" for m in base.materials}
+        power[factor] = run_case(base.with_overrides(modulus)).summary.net_power_w
+    assert power[0.5] == pytest.approx(power[1.0], rel=0.05)
+    assert power[2.0] == pytest.approx(power[1.0], rel=0.05)
