@@ -38,8 +38,11 @@ def test_bond_rowland_reproduces_the_bench_table_and_the_5x7_m_mill():
     assert bond_rowland_power_per_tonne(5.0, 0.35, 0.75) * balls_t / 1000 == pytest.approx(2.7, abs=0.1)
 
 
-def test_morrell_angles_lie_where_mills_put_their_charge():
+def test_morrell_toe_and_shoulder_at_30_percent_filling_and_75_percent_of_critical():
+    """Morrell (1996) Part 2 evaluated by hand: phi_c = 0.35 (3.364 - 0.3) = 1.0724;
+    theta_T = 2.5307 x 0.9796 x (1 - exp(-19.42 x 0.3224)) + pi/2 = 4.04514 rad (231.77 deg);
+    theta_S = pi/2 - 2.47434 x (0.41668 - 0.11564) = 0.82594 rad (47.32 deg)."""
     toe, shoulder = morrell_charge_angles(0.30, 0.75)
+    assert toe == pytest.approx(4.04514, abs=2e-5) and shoulder == pytest.approx(0.82594, abs=2e-5)
     # the equations' own limit: at phi_c the toe stands at pi/2 and the charge is centrifuged
     assert morrell_charge_angles(0.30, 0.35 * (3.364 - 0.30))[0] == pytest.approx(math.pi / 2, abs=1e-12)
-    assert 3.5 < toe < 4.3 and 0.5 < shoulder < 1.2

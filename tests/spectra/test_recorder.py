@@ -24,29 +24,34 @@ def _mill(warmup=1.0):
 
 @pytest.fixture(scope="module")
 def steady_mill(tmp_path_factory):
-    """432 balls in a 200 mm lifted drum at 75 % of critical, two revolutions recorded after 1 s."""
+    """432 balls in a 200 mm lifted drum at 75 % of critical, two revolutions recorded after 1 s; with the
+    work of the contacts in progress (not yet events) where the recording starts and ends."""
     case, sim, period = _mill()
     store = tmp_path_factory.mktemp("spectra") / "events.h5"
+    in_progress = [sim.contact_work_in_progress()]
     rec = SpectraRecorder(sim, period, mill_radius=case.diameter / 2, store=store, samples_per_batch=8)
-    sim.run(2 * period + 0.05)
-    return rec.finish(), store, sim
+    sim.run(steps=rec.steps_for_batches(2))
+    in_progress.append(sim.contact_work_in_progress())
+    return rec.finish(), store, sim, in_progress
 
 
 def test_dissipation_of_all_classes_equals_the_net_power(steady_mill):
-    ds, _, _ = steady_mill
+    """Work of the liner on the charge = energy dissipated in the collisions that ended + change of the charge's
+    kinetic and potential energy + change of the work of the contacts still open (measured: 0.9967 raw, 0.9993
+    with the mechanical energy, 1.00012 with both: the event accounting is the integrator's discrete work)."""
+    ds, _, _, in_progress = steady_mill
     assert ds.attrs["n_batches"] == 2
-    # the energy the liner puts in is dissipated in the collisions: within 3 % at steady state
-    assert ds.attrs["energy_balance"] == pytest.approx(1.0, abs=0.03)
-    # with the change of the charge's mechanical energy in the window, closer
+    assert ds.attrs["energy_balance"] == pytest.approx(1.0, abs=0.01)
     mech = float(ds.mechanical_energy_change_j.sum())
     work = float((ds.net_power_w * ds.batch_duration_s).sum())
     dissipated = float((ds.dissipation_w * ds.batch_duration_s).sum())
-    assert (dissipated + mech) / work == pytest.approx(1.0, abs=0.03)
+    assert (dissipated + mech) / work == pytest.approx(1.0, abs=0.002)
+    assert (dissipated + mech + in_progress[1] - in_progress[0]) / work == pytest.approx(1.0, abs=5e-4)
     assert ds.attrs["net_power_w"] > 0
 
 
 def test_a_ball_mill_has_ball_ball_and_ball_liner_collisions_only(steady_mill):
-    ds, _, _ = steady_mill
+    ds, *_ = steady_mill
     f = ds.collision_frequency
     assert f.sel(contact_class="ball-ball") > 0 and f.sel(contact_class="ball-liner") > 0
     for c in ("ball-rock", "rock-rock", "rock-liner", "ball-end", "rock-end"):
@@ -60,7 +65,7 @@ def test_a_ball_mill_has_ball_ball_and_ball_liner_collisions_only(steady_mill):
 
 
 def test_the_store_gives_the_same_spectra(steady_mill):
-    ds, store, _ = steady_mill
+    ds, store, *_ = steady_mill
     again = spectra_from_store(store, mill_radius=CASE["diameter"] / 2)
     for name in ("cumulative_frequency", "collision_count", "specific_cumulative_frequency", "holdup_kg", "section_rsd"):
         np.testing.assert_array_equal(again[name].values, ds[name].values)
@@ -169,7 +174,7 @@ def test_rock_classes_and_specific_power(ball_and_rock_mill):
     # with the change of its mechanical energy: work in = dissipation + d(E_kin + E_pot)
     work = float((ds.net_power_w * ds.batch_duration_s).sum())
     dissipated = float((ds.dissipation_w * ds.batch_duration_s).sum())
-    assert (dissipated + float(ds.mechanical_energy_change_j.sum())) / work == pytest.approx(1.0, abs=0.03)
+    assert (dissipated + float(ds.mechanical_energy_change_j.sum())) / work == pytest.approx(1.0, abs=0.01)
 
 
 def test_figures_of_a_ball_and_rock_mill(ball_and_rock_mill, tmp_path):
