@@ -35,10 +35,18 @@ def test_jk_t10_worked_value():
     assert t10_jk(1.0, 76.0, 2.81) == pytest.approx(76.0 * (1 - math.exp(-2.81)), rel=1e-14)
 
 
-def test_tabulated_tn_reproduces_table_points():
+def test_tabulated_tn_is_the_table_at_its_nodes_and_monotone_between_them():
+    """At a node the lookup returns the JK table's entry (an arithmetic check of the lookup); between nodes the
+    monotone cubic (PCHIP) stays between the neighbouring entries and rises with t10."""
     tab = TabulatedTn()
     tn = tab.tn(30.0)
     assert tn[2.0] == pytest.approx(92.49) and tn[75.0] == pytest.approx(6.893)
+    grid = np.asarray(JK_DEFAULT_TN_TABLE["t10"], float)
+    for lo, hi in zip(grid[:-1], grid[1:]):
+        mid = tab.tn(0.5 * (lo + hi))
+        a, b = tab.tn(lo), tab.tn(hi)
+        for n in tab.sizes_n:
+            assert a[n] - 1e-12 <= mid[n] <= b[n] + 1e-12 and a[n] < b[n]
 
 
 def test_incomplete_beta_fit_reproduces_jk_table_within_3_points():
@@ -86,7 +94,9 @@ def test_appearance_on_sqrt2_series_matches_t10():
     assert below == pytest.approx(0.25, abs=0.005)
 
 
-def test_fragments_conserve_mass_exactly():
+def test_fragments_and_fines_add_up_to_the_parent():
+    """An arithmetic check (the fines are what the fragments leave of the parent): no fragment is lost, none is
+    negative, none is larger than the parent or smaller than the minimum size."""
     rng = np.random.default_rng(7)
     for _ in range(200):
         d = rng.uniform(0.01, 0.15)
@@ -96,6 +106,29 @@ def test_fragments_conserve_mass_exactly():
         assert m.sum() + fines == pytest.approx(mass, rel=1e-13, abs=0)
         assert fines >= 0 and np.all(m > 0)
         assert np.all(s <= d * (1 + 1e-12)) and np.all(s >= 0.004 * 0.999 if s.size else True)
+
+
+@pytest.mark.parametrize("t10", [10.0, 30.0, 50.0])
+def test_each_size_class_holds_the_mass_the_appearance_function_gives_it(t10):
+    """A 100 mm parent, fragments down to 2 mm in sqrt(2) classes: every class that many fragments share (20 or
+    more) holds parent mass x (P(x_k) - P(x_k+1)) of progeny_cumulative, and the fines P(2 mm / d), in every
+    draw (to 1e-12). Coarse classes are lighter than one fragment of their own size and pass their mass on."""
+    d, rho, d_min = 0.1, 2700.0, 0.002
+    mass = rho * math.pi * d**3 / 6
+    n_cls = int(math.ceil(2 * math.log2(d / d_min)))
+    edges = d * 2.0 ** (-np.arange(n_cls + 1) / 2)
+    edges[-1] = d_min
+    passing = progeny_cumulative(edges / d, t10)
+    share = np.r_[1.0, passing[1:]][:-1] - passing[1:]
+    many = share * mass / (rho * math.pi * np.sqrt(edges[:-1] * edges[1:]) ** 3 / 6) >= 20
+    assert many.sum() >= 6
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        m, s, fines = sample_fragments(mass, d, t10, rho, d_min, rng=rng)
+        k = np.searchsorted(-edges, -s, side="right") - 1  # the class of each fragment, by its size
+        held = np.bincount(np.clip(k, 0, n_cls - 1), m, n_cls) / mass
+        np.testing.assert_allclose(held[many], share[many], rtol=1e-12)
+        assert fines / mass == pytest.approx(progeny_cumulative(np.array([d_min / d]), t10)[0], rel=1e-12)
 
 
 def test_fragment_sizes_follow_the_progeny_distribution():

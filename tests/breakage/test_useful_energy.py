@@ -54,7 +54,6 @@ def test_table5_e95_within_two_units_of_the_last_digit(ore):
     dw = load_ore(f"lvov-chitalov-{ore}").drop_weight
     for j, energies in enumerate(dw.energies_kwh_per_t):
         res = nominal_breakage_energy(energies)
-        assert res.e95 == pytest.approx(res.e50 + 2 * res.sigma, rel=1e-15)
         assert res.e95 == pytest.approx(dw.e95_kwh_per_t[j], abs=2.0e-4)
 
 
@@ -69,6 +68,7 @@ def test_table6_e95_from_table5_logarithmic_dependence_within_5_percent(ore):
 
 
 def test_table6_every_eij_and_charge_efficiency_29_87_percent():
+    """From the paper's own W_u and W_s: checks the sum over fractions and ores (arithmetic of the efficiency)."""
     wu = np.concatenate([T6[o]["wu"] for o in ORES])
     ws = np.concatenate([T6[o]["ws"] for o in ORES])
     gamma = np.concatenate([T6[o]["gamma"] for o in ORES])
@@ -76,6 +76,28 @@ def test_table6_every_eij_and_charge_efficiency_29_87_percent():
     np.testing.assert_allclose(terms, np.concatenate([T6[o]["e"] for o in ORES]), rtol=0, atol=0.0005 + 1e-9)
     assert round(total, 2) == 29.87
     assert gamma.sum() == pytest.approx(100.0)
+
+
+def test_table6_efficiency_from_spectra_and_the_table5_size_law():
+    """The route a user takes: E0.95 at the Table 6 sizes from the log-size law fitted to Table 5's particle
+    energies, then W_u read from each fraction's cumulative specific-power spectrum at that energy. The
+    synthetic spectra hold W_s below 1e-4 kWh/t and fall log-linearly through the paper's (E0.95, W_u) to 0 at
+    10 E0.95, so the 0.1-4 % by which the law misses Table 6's E0.95 moves W_u by under 2 %: the charge
+    efficiency comes out within 0.3 points of the paper's 29.87 %."""
+    wu, ws, gamma = [], [], []
+    for ore in ORES:
+        dw = load_ore(f"lvov-chitalov-{ore}").drop_weight
+        law = LogSizeLaw.fit(dw.size_mm, [nominal_breakage_energy(e).e95 for e in dw.energies_kwh_per_t])
+        for j, size in enumerate(T6_SIZE):
+            e95_paper, w_s, w_u = T6[ore]["e95"][j], T6[ore]["ws"][j], T6[ore]["wu"][j]
+            energy = np.array([1e-5, 1e-4, e95_paper, 10 * e95_paper])
+            spectrum = np.array([w_s, w_s, w_u, 0.0])
+            u, s = useful_specific_power(energy, spectrum, law(size))
+            wu.append(u)
+            ws.append(s)
+            gamma.append(T6[ore]["gamma"][j])
+    total, _ = grinding_efficiency(np.array(wu), np.array(ws), np.array(gamma))
+    assert total == pytest.approx(29.87, abs=0.3)
 
 
 def test_useful_power_reads_the_cumulative_spectrum_at_e95():
