@@ -194,7 +194,7 @@ def spectra(
 
     Writes spectra.nc, spectra_summary.json and energy_spectra.png into each folder; with
     several folders and --compare, the spectra of all runs on one plot and their power,
-    collision frequency and E80 side by side (seed 000 Figures 5 and 6).
+    collision frequency and E80 side by side (Tavares & Carvalho Figures 5 and 6).
     """
     from millsim._validation import InputError
     from millsim.plots.spectra import plot_class_spectra, plot_cumulative_spectra, plot_run_comparison, \

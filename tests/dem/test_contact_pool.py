@@ -66,3 +66,25 @@ def test_only_particles_near_a_wall_hold_wall_slots_and_none_is_lost():
     rho = np.hypot(sim._pos_ref[:, 0], sim._pos_ref[:, 1])  # positions at the last rebuild
     # exactly the particles that were within r + skin of the shell are listed
     assert near == np.count_nonzero(0.1 - rho < R + sim.skin + 1e-12) and near < 0.6 * n
+
+
+def test_user_columns_follow_their_particles_through_sorting_removal_and_addition():
+    """A column the engine never reads (say a rock's fracture energy) stays with its particle when the state is
+    re-sorted for locality at rebuilds, when particles are removed and when others are added without it."""
+    from millsim.dem import Materials, Simulation
+
+    mats = Materials().add("steel", 7800.0, 1e8, 0.3)
+    mats.set_pair("steel", "steel", 0.6, 0.3, 0.0)
+    sim = Simulation(mats, gravity=(0, 0, 0))
+    rng = np.random.default_rng(2)
+    pos = np.stack(np.meshgrid(*[np.arange(6) * 0.03] * 3, indexing="ij"), -1).reshape(-1, 3)
+    ids = sim.add_particles(pos, 0.01, "steel", velocities=rng.normal(0, 0.5, (216, 3)),
+                            columns={"fracture_energy": np.arange(216) * 1.5})
+    sim.run(steps=400)  # rebuilds sort the particles
+    assert not np.array_equal(sim.state.particle_id, ids)
+    np.testing.assert_array_equal(sim.state.columns["fracture_energy"], sim.state.particle_id * 1.5)
+    sim.remove_particles(ids[:10])
+    sim.add_particles([[1.0, 1.0, 1.0]], 0.01, "steel")
+    e = sim.state.columns["fracture_energy"]
+    new = sim.state.particle_id == ids.max() + 1
+    assert np.isnan(e[new]).all() and np.array_equal(e[~new], sim.state.particle_id[~new] * 1.5)

@@ -83,7 +83,7 @@ def test_the_default_protocol_follows_the_case():
     assert isinstance(settle, Settle) and settle.duration_s == rs.settle
     assert isinstance(warm, WarmUp) and warm.duration_s is None and warm.max_s == rs.warmup_max  # "auto"
     assert warm.spin_up_s == pytest.approx(0.25 * 2 * math.pi / abs(case.angular_speed()))
-    assert isinstance(record, Record) and record.rotation_s == rs.simulated
+    assert isinstance(record, Record) and record.end_time_s == rs.settle + rs.simulated
     assert isinstance(tail, Tail) and tail.end_time_s == rs.settle + rs.simulated
     fixed = default_protocol(case.with_overrides({"run.warmup": "1 s"}))
     assert fixed[1].duration_s == 1.0

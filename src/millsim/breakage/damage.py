@@ -1,6 +1,6 @@
 """Damage accumulation by repeated sub-critical impacts (continuum damage mechanics).
 
-Tavares & King (2002), Powder Technol. 123; Tavares (2009), Powder Technol. 190; seed 002 eq. 4.
+Tavares & King (2002), Powder Technol. 123; Tavares (2009), Powder Technol. 190; the SAG breakage-energy study eq. 4.
 """
 
 from __future__ import annotations
@@ -58,8 +58,8 @@ def damage(impact_energy, fracture_energy, gamma):
     """Damage D in [0, 1] caused by an impact of specific energy E_k on a particle of fracture energy E.
 
     D_n = [2 gamma / (2 gamma - 5 D_n + 5) * E_k,n / E_(n-1)]^(2 gamma / 5); D = 1 at E_k >= E (it breaks).
-    Energies in J/kg; gamma (-) is the damage constant (seed 002 Table 1: 3.0).
-    Source: Tavares & King (2002); seed 002 eq. 4 (whose extra factor e on E_k is an absorption
+    Energies in J/kg; gamma (-) is the damage constant (the SAG breakage-energy study Table 1: 3.0).
+    Source: Tavares & King (2002); the SAG breakage-energy study eq. 4 (whose extra factor e on E_k is an absorption
     efficiency: pass e * E_k here when it applies).
     """
     require_nonnegative("impact_energy", impact_energy)

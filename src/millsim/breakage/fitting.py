@@ -191,7 +191,7 @@ def fit_ta(tumbling_t10_percent):
 
 
 def e50_by_size(size_mm, energy, broken=None):
-    """Per-size maximum-likelihood median and sigma, for plots (E50 against size, seed 000 Figure 7)."""
+    """Per-size maximum-likelihood median and sigma, for plots (E50 against size, Tavares & Carvalho Figure 7)."""
     sizes = np.asarray(size_mm, float)
     energies = np.asarray(energy, float)
     out = {}

@@ -18,7 +18,7 @@ def fracture_energy_median(size_mm, e_inf, d0_mm, phi):
     """Median specific fracture energy E50(d) = E_inf [1 + (d0/d)^phi], J/kg.
 
     Source: Tavares (2007, Handbook of Powder Technology 12); Tavares & Carvalho (2009);
-    seed 002 Table 1 (E_inf = 44.9 J/kg, d0 = 4.3 mm, phi = 1.28).
+    the SAG breakage-energy study Table 1 (E_inf = 44.9 J/kg, d0 = 4.3 mm, phi = 1.28).
     """
     require_positive("size_mm", size_mm)
     require_positive("e_inf", e_inf)
@@ -40,7 +40,7 @@ def breakage_probability(energy, e50, sigma, e_max=math.inf):
     """Probability that a particle breaks in one impact of specific energy E (J/kg).
 
     P(E) = 1/2 [1 + erf(ln(E*/E50*) / (sqrt(2) sigma))], E* = E Emax/(Emax - E), P = 1 for E >= Emax.
-    Source: Tavares & King (1998), Int. J. Miner. Process. 54; seed 002 eq. 3.
+    Source: Tavares & King (1998), Int. J. Miner. Process. 54; the SAG breakage-energy study, eq. 3.
     sigma is the standard deviation of ln E* (not its square).
     """
     _check_distribution(e50, sigma, e_max)
@@ -80,7 +80,7 @@ def median_broken_fracture_energy(energy, e50, sigma, e_max=math.inf):
     """E50b: median fracture energy of the particles that break under specific energy E (J/kg).
 
     The broken particles are those with fracture energy <= E, so their median lies at cumulative
-    probability P(E)/2: E50b = quantile(P(E)/2). With Emax infinite this is seed 002 eq. 6,
+    probability P(E)/2: E50b = quantile(P(E)/2). With Emax infinite this is the SAG breakage-energy study eq. 6,
     E50b = E50 exp[sqrt(2) sigma erfinv(P(E) - 1)].
     """
     p = breakage_probability(energy, e50, sigma, e_max)
@@ -132,7 +132,7 @@ class FractureEnergyDistribution:
     e_max_ratio: Emax(d) = e_max_ratio * E50(d).
     e_max_inf: Emax(d) = e_max_inf [1 + (d0/d)^phi], the size law of the median with its own
         large-size limit (J/kg). Give at most one of the two; neither (the default) means no
-        truncation (Emax infinite), the choice to make when the source gives no Emax (seed 002).
+        truncation (Emax infinite), the choice to make when the source gives no Emax (the SAG breakage-energy study).
     """
 
     e_inf: float

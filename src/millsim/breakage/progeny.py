@@ -21,8 +21,8 @@ def t10_tavares(energy, e50b, a_max, b_prime):
     """t10 = A [1 - exp(-b' E / E50b)], %.
 
     E: specific impact energy (J/kg); E50b: median fracture energy of the broken particles (J/kg);
-    A (%) and b' (-) are material parameters (seed 002 Table 1: 60.4 and 0.051).
-    Source: Tavares (2009); seed 002 eq. 5.
+    A (%) and b' (-) are material parameters (the SAG breakage-energy study Table 1: 60.4 and 0.051).
+    Source: Tavares (2009); the SAG breakage-energy study eq. 5.
     """
     require_nonnegative("energy", energy)
     require_positive("e50b", e50b)

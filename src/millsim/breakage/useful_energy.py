@@ -1,4 +1,4 @@
-"""The Lvov-Chitalov drop-weight method and useful-energy grinding efficiency (seed 001, Tables 4-6).
+"""The Lvov-Chitalov drop-weight method and useful-energy grinding efficiency (Lvov & Chitalov 2021, Tables 4-6).
 
 Energies in this method are in kWh/t, as in the paper (1 kWh/t = 3.6 J/g = 3600 J/kg).
 """
@@ -19,7 +19,7 @@ def drop_weight_specific_energy(weight_mass_kg, drop_height_m, particle_mass_g, 
     """Specific impact energy of a drop-weight test, Ecs = Q_w h G / (3.6 Q_p), kWh/t.
 
     Q_w: drop weight mass (kg); h: drop height (m); Q_p: particle mass (g); G: gravity (m/s2).
-    Source: seed 001 (Lvov & Chitalov 2021), eq. for E_cs(j)0.5 after Table 4.
+    Source: Lvov & Chitalov (2021), eq. for E_cs(j)0.5 after Table 4.
     """
     require_positive("weight_mass_kg", weight_mass_kg)
     require_nonnegative("drop_height_m", drop_height_m)
@@ -41,7 +41,7 @@ class NominalBreakageEnergy:
 def nominal_breakage_energy(breakage_energies_kwh_t):
     """E0.5 = mean, sigma = sample standard deviation (n - 1), E0.95 = E0.5 + 2 sigma, kWh/t.
 
-    The energies are those at which each particle of the set broke (seed 001 Table 4 procedure).
+    The energies are those at which each particle of the set broke (Lvov & Chitalov 2021 Table 4 procedure).
     The paper's Table 5 sigma is the sample (n - 1) standard deviation: a test reproduces it.
     """
     e = np.asarray(breakage_energies_kwh_t, float)
@@ -100,7 +100,7 @@ def useful_specific_power(specific_energy, cumulative_specific_power, nominal_en
     """W_u: the cumulative specific power (W/kg or kW/t) of impacts with specific energy above E0.95.
 
     ``specific_energy`` (increasing) and ``cumulative_specific_power`` (non-increasing: power from
-    impacts of energy >= E) describe one size fraction's spectrum (seed 001 Figure 13); the value at
+    impacts of energy >= E) describe one size fraction's spectrum (Lvov & Chitalov 2021 Figure 13); the value at
     ``nominal_energy`` is interpolated linearly in log energy. W_s is the value at the lowest energy.
     Returns (W_u, W_s).
     """
@@ -123,7 +123,7 @@ def grinding_efficiency(useful_power, total_power, mass_fraction_percent):
     """E_en.gr = sum_j (W_u(j) / W_s(j)) gamma_j, %; also the per-fraction terms E_ij (%).
 
     gamma_j: mass share (%) of fraction j in the charge (all fractions of all ores sum to 100).
-    Source: seed 001, equation after Table 5; Table 6 gives 29.87 % for its charge.
+    Source: Lvov & Chitalov 2021, equation after Table 5; Table 6 gives 29.87 % for its charge.
     Returns (E_en.gr, E_ij array).
     """
     wu = np.asarray(useful_power, float)

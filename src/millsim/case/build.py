@@ -46,6 +46,17 @@ class MillModel:
         which are simulated whole)."""
         return self.case.mill.length / self.length
 
+    def update_fillings(self):
+        """Set ball_filling and ore_filling from the bodies now in the simulation (bed volume at the case's
+        porosity over the simulated drum volume)."""
+        from millsim.dem.state import KINDS
+
+        st = self.sim.state
+        bed = math.pi * self.case.mill.diameter**2 / 4 * self.length * (1 - self.case.charge.porosity)
+        vol = 4.0 / 3.0 * math.pi * st.radius**3
+        self.ball_filling = float(vol[st.kind == KINDS["ball"]].sum() / bed)
+        self.ore_filling = float(vol[st.kind == KINDS["rock"]].sum() / bed)
+
     def start_rotation(self, spin_up=0.0):
         """Turn the drum walls at the case's speed, at once or ramped up linearly over ``spin_up`` (s)."""
         if spin_up > 0:
@@ -79,8 +90,10 @@ def check_liner_stl(mesh, length, periodic, tol=1e-6):
                      f"close the mesh (a full-length mill also needs no open ends: end walls are added)")
 
 
-def build_mill(case: Case) -> MillModel:
-    """The DEM simulation of ``case``: materials, liner (turning about +z), end walls, charge placed at random."""
+def build_mill(case: Case, place_charge=True) -> MillModel:
+    """The DEM simulation of ``case``: materials, liner (turning about +z), end walls and (``place_charge``) the
+    charge, placed at random or on a lattice (``charge.placement``). Without the charge the simulation has walls
+    only: a run continued from a snapshot adds its bodies."""
     mill, liner, charge = case.mill, case.liner, case.charge
     length = case.simulated_length()
     periodic = mill.slice_length is not None
@@ -91,7 +104,10 @@ def build_mill(case: Case) -> MillModel:
         mats.set_pair(p.pair[0], p.pair[1], p.restitution, p.friction, p.rolling_friction)
     cm = case.contact_model
     contact = ContactModel(cm.normal, rolling=cm.rolling, damping=cm.damping,
-                           characteristic_velocity=cm.characteristic_velocity)
+                           characteristic_velocity=cm.characteristic_velocity,
+                           tangential_stiffness_ratio=cm.tangential_stiffness_ratio,
+                           rolling_damping=cm.rolling_damping, limit_force=cm.limit_force,
+                           wall_rolling=cm.wall_rolling, tangential_cap=cm.tangential_cap)
     sim = Simulation(mats, contact, gravity=(0.0, -G, 0.0),
                      periodic_z=(0.0, length) if periodic else None, time_step_fraction=case.run.time_step_fraction)
     drum = []
@@ -118,6 +134,8 @@ def build_mill(case: Case) -> MillModel:
         for point, normal in (((0, 0, 0), (0, 0, 1)), ((0, 0, length), (0, 0, -1))):
             drum.append(sim.add_wall(Plane(point, normal, liner.material, rotation=Rotation((0, 0, 0), (0, 0, 1), 0.0),
                                            name="end wall")))
+    if not place_charge:
+        return MillModel(case, sim, drum, length, 0.0, 0.0, z_belly=z0)
     check_charge_size(case)
     rng = np.random.default_rng(case.run.seed)
     diam, material, kind = [], [], []
@@ -151,10 +169,9 @@ def build_mill(case: Case) -> MillModel:
             sel = (material == m) & (kind == k)
             if sel.any():
                 sim.add_particles(pos[sel], diam[sel] / 2, m, kind=k)
-    v = math.pi * mill.diameter**2 / 4 * length * (1 - charge.porosity)
-    vol = math.pi * diam**3 / 6
-    return MillModel(case, sim, drum, length, float(vol[kind == "ball"].sum() / v), float(vol[kind == "rock"].sum() / v),
-                     z_belly=z0)
+    model = MillModel(case, sim, drum, length, z_belly=z0)
+    model.update_fillings()
+    return model
 
 
 def estimated_body_count(case: Case):
@@ -183,7 +200,8 @@ def check_charge_size(case: Case, memory_bytes=None):
     if memory_bytes is None:
         memory_bytes = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     if n >= 2**31 - 1 or need > 0.8 * memory_bytes:
-        raise InputError(f"the charge would hold about {n:,} particles and need about {need / 1e9:,.3g} GB "
+        gb = f"{need / 1e9:,.0f}" if need > 1e11 else f"{need / 1e9:.3g}"
+        raise InputError(f"the charge would hold about {n:,} particles and need about {gb} GB "
                          f"(this machine has {memory_bytes / 1e9:.3g} GB); simulate a shorter mill.slice_length, "
                          f"larger charge.ball_sizes or charge.ore_size_range, or a lower filling")
     return n
@@ -196,3 +214,40 @@ def liner_profile(case: Case):
         return wave_liner_profile(mill.diameter, liner.count, liner.height)
     return lifter_liner_profile(mill.diameter, liner.count, liner.height, liner.top_width,
                                 n_arc=1 if liner.plates == "flat" else 8, base_width=liner.base_width)
+
+
+def liner_penetration(model: MillModel, positions, radii):
+    """How far (m) each sphere reaches into the liner or past the ends of the simulated length (<= 0: clear).
+
+    Parametric liners (lifters, waves): the distance from the centre to the liner's cross-section, turned to the
+    drum's present angle, against the radius (a centre outside the section counts as the radius plus its
+    distance). STL liners: against the circle through the mesh's innermost vertex (conservative). Flat or cone
+    ends of a full-length mill: against the belly's ends (conservative for cones).
+    """
+    case = model.case
+    pos = np.atleast_2d(np.asarray(positions, float))
+    r = np.broadcast_to(np.asarray(radii, float), (pos.shape[0],))
+    x, y = pos[:, 0], pos[:, 1]
+    if case.liner.type in ("lifters", "wave"):
+        a = model.sim.wall_angle(model.drum_walls[0])
+        c, s = math.cos(a), math.sin(a)
+        poly = liner_profile(case) @ np.array([[c, s], [-s, c]])
+        p0, p1 = poly, np.roll(poly, -1, axis=0)
+        seg = p1 - p0
+        t = ((x[:, None] - p0[:, 0]) * seg[:, 0] + (y[:, None] - p0[:, 1]) * seg[:, 1]) / np.sum(seg**2, axis=1)
+        t = np.clip(t, 0.0, 1.0)
+        dist = np.hypot(x[:, None] - (p0[:, 0] + t * seg[:, 0]), y[:, None] - (p0[:, 1] + t * seg[:, 1])).min(axis=1)
+        # crossing number: inside the section (the charge's side of the liner)
+        crosses = ((p0[:, 1] > y[:, None]) != (p1[:, 1] > y[:, None])) & (
+            x[:, None] < p0[:, 0] + (y[:, None] - p0[:, 1]) * seg[:, 0] / np.where(seg[:, 1] == 0, 1.0, seg[:, 1]))
+        inside = np.count_nonzero(crosses, axis=1) % 2 == 1
+        radial = np.where(inside, r - dist, r + dist)
+    else:
+        wall = model.sim.walls[model.drum_walls[0]]
+        r_inner = float(np.hypot(wall.vertices[:, 0], wall.vertices[:, 1]).min())
+        radial = np.hypot(x, y) + r - r_inner
+    if case.mill.slice_length is not None:
+        return radial
+    z = pos[:, 2] - model.z_belly
+    axial = np.maximum(r - z, z + r - model.length)
+    return np.maximum(radial, axial)

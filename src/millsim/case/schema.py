@@ -17,6 +17,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from millsim.constants import G
 from millsim._validation import InputError
+from millsim.dem.contact_laws import NORMAL_MODELS, ROLLING_MODELS
 from millsim.case.quantities import format_quantity, parse_quantity, parse_speed
 
 
@@ -239,15 +240,38 @@ class ContactPair(_Section):
     rolling_friction: float = Field(0.0, ge=0.0)
 
 
+def _engine_default(name):
+    """The engine's default of a ContactModel option: the case file's default is the same."""
+    from dataclasses import fields
+
+    from millsim.dem.materials import ContactModel
+
+    return next(f.default for f in fields(ContactModel) if f.name == name)
+
+
 class ContactModelSpec(_Section):
-    normal: Literal["hertz", "linear", "hysteretic"] = "hertz"
-    rolling: Literal["none", "cdt", "epsd", "epsd2"] = "epsd2"
-    damping: Literal["exact", "liggghts"] = "exact"
+    """The contact laws (millsim.dem.ContactModel): the choices and the defaults are the engine's."""
+
+    normal: Literal[tuple(NORMAL_MODELS)] = _engine_default("normal")
+    rolling: Literal[tuple(ROLLING_MODELS)] = _engine_default("rolling")
+    damping: Literal["exact", "liggghts"] = Field(_engine_default("damping"), description=(
+        "exact: the damping ratio that gives each pair's restitution for this law; liggghts: the closed form of "
+        "EDEM and LIGGGHTS (Hertz rebounds about 5 % faster at e = 0.6)"))
     characteristic_velocity: Velocity = Field("1 m/s", description="linear and hysteretic laws: the impact speed "
                                                                   "at which the stiffness taken from the moduli "
                                                                   "gives Hertz's overlap (LIGGGHTS' "
                                                                   "characteristicVelocity); the impact speeds "
                                                                   "of the mill, a few m/s in a large one")
+    tangential_stiffness_ratio: float = Field(_engine_default("tangential_stiffness_ratio"), gt=0.0, le=10.0,
+                                              description="k_t / k_n of the linear and hysteretic laws")
+    rolling_damping: float = Field(_engine_default("rolling_damping"), ge=0.0, le=10.0,
+                                   description="viscous damping ratio of the EPSD rolling law")
+    limit_force: bool = Field(_engine_default("limit_force"), description="no attractive normal force at the end "
+                                                                          "of a damped contact")
+    wall_rolling: Literal["relative", "absolute"] = Field(_engine_default("wall_rolling"), description=(
+        "rolling resistance at walls on the spin relative to the wall, or on the particle's own spin (LIGGGHTS)"))
+    tangential_cap: Literal["coulomb", "liggghts"] = Field(_engine_default("tangential_cap"), description=(
+        "coulomb: spring plus dashpot capped at mu F_n; liggghts: the spring alone capped"))
 
     @model_validator(mode="after")
     def _check(self):
@@ -305,7 +329,7 @@ class Run(_Section):
 
 
 class Drive(_Section):
-    """Losses between the shell and the drive's input, each a fraction (seed 001: motor 0.085, bearings and
+    """Losses between the shell and the drive's input, each a fraction (Lvov & Chitalov 2021: motor 0.085, bearings and
     gears 0.025, gearbox 0.02); none: only the net power is reported."""
 
     losses: dict[str, float] = Field(default_factory=dict, description="name = fractional loss in [0, 1)")
@@ -367,14 +391,14 @@ class Case(_Section):
                 if d_max > 0 and spacing < d_max:
                     raise ValueError(f"charge.ball_sizes: a ball of {d_max * 1e3:g} mm does not fit between the "
                                      f"{liner.count} lifters (gap {spacing * 1e3:.3g} mm at their tips)")
-        # seed 003: a periodic slice at least three ball diameters long (the largest rock in an AG mill)
+        # Rodriguez et al. 2018: a periodic slice at least three ball diameters long (the largest rock in an AG mill)
         d_big, what = ((max(charge.ball_sizes), "ball") if charge.ball_filling > 0
                        else (charge.ore_size_range[1], "rock"))
         sl = mill.slice_length
         if sl is not None:
             if sl < 3 * d_big:
                 raise ValueError(f"mill.slice_length = {sl:g} m is invalid: a periodic slice must be at least three "
-                                 f"{what} diameters long ({3 * d_big:g} m; seed 003)")
+                                 f"{what} diameters long ({3 * d_big:g} m; Rodriguez et al. 2018)")
             if sl > mill.length:
                 raise ValueError(f"mill.slice_length = {sl:g} m is longer than mill.length = {mill.length:g} m")
         kind, value = parse_speed("operation.speed", self.operation.speed)

@@ -1,7 +1,7 @@
 """Materials and contact-pair tables, and the contact model choice.
 
 Per material: density (kg/m3), Young's modulus (Pa) and Poisson's ratio. Per material pair:
-restitution, static friction and rolling friction (seed 001 Table 2, seed 002 Table 2 style), and
+restitution, static friction and rolling friction (Lvov & Chitalov 2021 Table 2, the SAG breakage-energy study Table 2 style), and
 optionally a fixed linear normal stiffness (N/m) for the linear laws. Walls are materials too.
 """
 
@@ -77,7 +77,7 @@ class ContactModel:
     """Which laws act at every contact.
 
     normal: "hertz" (Hertz-Mindlin no-slip), "linear" (spring-dashpot) or "hysteretic" (Walton-Braun).
-    rolling: "none", "cdt", "epsd" or "epsd2". tangential_stiffness_ratio: k_t/k_n of the linear laws.
+    rolling: "none", "cdt", "epsd" or "epsd2" (the default: charges in mills roll). tangential_stiffness_ratio: k_t/k_n of the linear laws.
     characteristic_velocity: impact speed (m/s) that sets a linear stiffness from the moduli when a
     pair gives none (LIGGGHTS hooke). rolling_damping: EPSD viscous ratio eta_r. limit_force: no
     attractive normal force. damping: "exact" calibrates the damping ratio so that a head-on impact
@@ -93,7 +93,7 @@ class ContactModel:
     """
 
     normal: str = "hertz"
-    rolling: str = "none"
+    rolling: str = "epsd2"
     tangential_stiffness_ratio: float = 2.0 / 7.0
     characteristic_velocity: float = 1.0
     rolling_damping: float = 0.3

@@ -57,7 +57,7 @@ class Simulation:
         (Hertz) or 1/20 of the shortest linear contact duration (linear, hysteretic laws).
     skin: neighbour-list skin (m); None takes the smallest particle radius (0.5 d_min; LIGGGHTS
         decks often use 0.25 d). With history pooled per contact a wider skin costs a few bytes per
-        pair and halves the rebuilds: case M ran 9 % faster at 0.5 d than at 0.25 d.
+        pair and halves the rebuilds (VALIDATION.md, case M).
     max_overlap_fraction: a pair overlap beyond this fraction of the smaller radius stops the run
         (default 0.4: soft mill contacts at E = 1e8 Pa reach 15-20 % in impacts at 5 m/s by design).
     """
@@ -117,8 +117,12 @@ class Simulation:
 
     # ------------------------------------------------------------------ building
     def add_particles(self, positions, radii, material, kind="ball", velocities=None, angular_velocities=None,
-                      component=0, fracture_energy=None, fixed=False):
-        """Add spheres; returns their persistent ids. Radii in m; ``kind`` "ball" or "rock"."""
+                      component=0, fixed=False, columns=None, overlap_tolerance=None):
+        """Add spheres; returns their persistent ids. Radii in m; ``kind`` "ball" or "rock"; ``columns`` a
+        mapping of user-column names to one value per sphere (or one for all), carried by the engine unread.
+
+        A new sphere may overlap another by at most ``overlap_tolerance`` of the smaller radius (default
+        ``placement_tolerance``; bodies restored from a snapshot of a loaded charge come with their overlaps)."""
         pos = np.atleast_2d(np.asarray(positions, float))
         n = pos.shape[0]
         if pos.shape[1] != 3 or not np.all(np.isfinite(pos)):
@@ -139,14 +143,13 @@ class Simulation:
             force=np.zeros((n, 3)), torque=np.zeros((n, 3)), radius=r, mass=mass, inertia=0.4 * mass * r**2,
             material=np.full(n, mat_index, np.int64), kind=np.full(n, KINDS[kind], np.int8),
             component=np.broadcast_to(np.asarray(component, np.int32), (n,)).copy(),
-            fracture_energy=(np.full(n, np.nan) if fracture_energy is None
-                             else np.broadcast_to(np.asarray(fracture_energy, float), (n,)).copy()),
-            damage=np.zeros(n), fixed=np.broadcast_to(np.asarray(fixed, bool), (n,)).copy(),
-            particle_id=np.arange(self._next_id, self._next_id + n, dtype=np.int64))
+            fixed=np.broadcast_to(np.asarray(fixed, bool), (n,)).copy(),
+            particle_id=np.arange(self._next_id, self._next_id + n, dtype=np.int64),
+            columns={str(k): np.broadcast_to(np.asarray(v), (n,)).copy() for k, v in (columns or {}).items()})
         if self.periodic_z is not None:
             zlo, zhi = self.periodic_z
             new.position[:, 2] = zlo + np.mod(new.position[:, 2] - zlo, zhi - zlo)
-        self._check_placement(new)
+        self._check_placement(new, self.placement_tolerance if overlap_tolerance is None else overlap_tolerance)
         self._next_id += n
         old_n = len(self.state)
         self.state.append(new)
@@ -162,6 +165,37 @@ class Simulation:
         old_to_new = np.full(len(self.state), -1, np.int64)
         old_to_new[index] = np.arange(index.size)
         self._reindex(index, old_to_new)
+
+    def resize_particles(self, particle_ids, radii):
+        """Give particles new radii (m); mass and moment of inertia follow from their material's density. Contacts
+        they are in keep their history; a resized body that overlaps another beyond ``placement_tolerance`` is
+        refused. Returns nothing."""
+        ids = np.atleast_1d(np.asarray(particle_ids, np.int64))
+        r = np.broadcast_to(np.asarray(radii, float), ids.shape).copy()
+        bad = ~(r > 0) | ~np.isfinite(r)
+        if np.any(bad):
+            raise InputError(f"radius = {r[bad][0]!r} is invalid (particle id {int(ids[bad][0])}): it must be > 0 (m)")
+        st = self.state
+        lookup = {int(p): k for k, p in enumerate(st.particle_id)}
+        missing = [int(i) for i in ids if int(i) not in lookup]
+        if missing:
+            raise InputError(f"particle id {missing[0]} does not exist ({len(missing)} of {ids.size} ids unknown)")
+        rows = np.array([lookup[int(i)] for i in ids], np.int64)
+        dens, _, _ = self.materials.property_arrays()
+        grown = rows[r > st.radius[rows]]
+        radius = st.radius.copy()
+        radius[rows] = r
+        worst = self._worst_overlap_of(grown, st.position, radius)
+        before = self._worst_overlap_of(grown, st.position, st.radius)
+        if worst > max(before, 0.0) + self.placement_tolerance:
+            raise InputError(f"a resized particle would overlap another by {100 * worst:.3g}% of the smaller radius "
+                             f"(before: {100 * before:.3g}%); the tolerance is placement_tolerance = "
+                             f"{100 * self.placement_tolerance:g}% more")
+        st.radius[rows] = r
+        st.mass[rows] = dens[st.material[rows]] * 4.0 / 3.0 * math.pi * r**3
+        st.inertia[rows] = 0.4 * st.mass[rows] * r**2
+        if self._ready:
+            self._resize_after_change(np.arange(len(st)), len(st))
 
     def add_wall(self, wall):
         """Add a Plane, Cylinder or TriangleMesh; returns its index (events name walls by it)."""
@@ -183,6 +217,14 @@ class Simulation:
             wall.rotation.angular_speed = float(angular_speed)
         if self._ready:
             self._wall_kin[wall_index, 6] = float(angular_speed)
+
+    def set_wall_angle(self, wall_index, angle):
+        """Turn a wall to ``angle`` (rad) about its axis (a run continued from a snapshot starts where it was)."""
+        if not math.isfinite(angle):
+            raise InputError(f"angle = {angle!r} is invalid: it must be finite (rad)")
+        self.walls[wall_index].rotation.angle = float(angle)
+        if self._ready:
+            self._wall_kin[wall_index, 7:10] = (float(angle), math.cos(angle), math.sin(angle))
 
     def wall_rotation(self, wall_index):
         """(unit axis, angular speed in rad/s) of a wall's rotation."""
@@ -216,17 +258,47 @@ class Simulation:
             raise InputError(f"{name} must be finite")
         return arr
 
-    def _check_placement(self, new):
-        pos = np.vstack([self.state.position, new.position])
-        rad = np.concatenate([self.state.radius, new.radius])
-        if pos.shape[0] < 2:
-            return
-        zlo, zhi = self.periodic_z or (0.0, 0.0)
-        start, pj = build_pairs(pos, rad, 0.0, self.periodic_z is not None, zlo, zhi)
-        worst = max_overlap_ratio(pos, rad, start, pj, self.periodic_z is not None, zhi - zlo)
-        if worst > self.placement_tolerance:
+    def _check_placement(self, new, tolerance):
+        if len(self.state) == 0:  # a whole charge placed at once: every pair, by the engine's own search
+            pos, rad = new.position, new.radius
+            if pos.shape[0] < 2:
+                return
+            zlo, zhi = self.periodic_z or (0.0, 0.0)
+            start, pj = build_pairs(pos, rad, 0.0, self.periodic_z is not None, zlo, zhi)
+            worst = max_overlap_ratio(pos, rad, start, pj, self.periodic_z is not None, zhi - zlo)
+        else:  # bodies added to a charge whose contacts already overlap: only the pairs the new bodies are in
+            n = len(self.state)
+            worst = self._worst_overlap_of(np.arange(n, n + len(new)), np.vstack([self.state.position, new.position]),
+                                           np.concatenate([self.state.radius, new.radius]))
+        if worst > tolerance:
             raise InputError(f"particles are placed overlapping by {100 * worst:.3g}% of the smaller radius; the "
-                             f"tolerance is placement_tolerance = {100 * self.placement_tolerance:g}%")
+                             f"tolerance is {100 * tolerance:g}% (placement_tolerance)")
+
+    def _worst_overlap_of(self, rows, position, radius):
+        """Largest overlap, over the smaller radius, of the spheres ``rows`` with any other sphere of
+        (``position``, ``radius``), across the periodic seam too."""
+        from scipy.spatial import cKDTree
+
+        rows = np.asarray(rows, np.int64)
+        if rows.size == 0 or position.shape[0] < 2:
+            return 0.0
+        shifts = [0.0]
+        if self.periodic_z is not None:
+            period = self.periodic_z[1] - self.periodic_z[0]
+            shifts = [0.0, period, -period]
+        images = np.vstack([position + [0.0, 0.0, s] for s in shifts])
+        owner = np.tile(np.arange(position.shape[0]), len(shifts))
+        tree = cKDTree(images)
+        worst = 0.0
+        reach = radius[rows] + radius.max()
+        for k, near in zip(rows, tree.query_ball_point(position[rows], reach)):
+            near = np.asarray(near, np.int64)
+            near = near[owner[near] != k]
+            if near.size:
+                gap = np.linalg.norm(images[near] - position[k], axis=1) - radius[k] - radius[owner[near]]
+                ratio = -gap / np.minimum(radius[k], radius[owner[near]])
+                worst = max(worst, float(ratio.max()))
+        return worst
 
     # ------------------------------------------------------------------ setup
     def stability_time_step(self):
@@ -302,6 +374,7 @@ class Simulation:
         tri_offset = 0
         grid_offset = 0
         r_max = float(self.state.radius.max())
+        self._walls_r_max = r_max  # the largest body the mesh grids and periodic images were built for
         for w in self.walls:
             g = np.zeros(7)
             extent = (0.0, 0.0)  # a mesh's nearest and farthest distance from its axis (near-wall test)
@@ -443,8 +516,20 @@ class Simulation:
                 self._rebuild()
 
     def _resize_after_change(self, old_index, n_new):
+        """After particles were added or resized in a set-up simulation: a smaller body lowers the time step (an
+        explicit ``time_step`` stays, and is checked at the next run), a larger one widens the walls' search
+        reach (their accumulated force, torque and work carried over), and the neighbour list is rebuilt with
+        every contact kept."""
         prev = getattr(self, "_pending_index", None)
         self._pending_index = np.arange(old_index.size, dtype=np.int64) if prev is None else prev
+        if self.requested_time_step is None:
+            self.time_step = min(self.time_step, float(self._time_step_estimates()[0]))
+        if float(self.state.radius.max()) > self._walls_r_max:
+            kept = (self.wall_force, self.wall_torque, self.wall_impulse, self.wall_angular_impulse, self.wall_work)
+            turning = self._wall_kin[:, 6:10].copy()  # speed, angle, cos, sin: the walls turn on where they were
+            self._setup_walls()
+            self._wall_kin[:, 6:10] = turning
+            (self.wall_force, self.wall_torque, self.wall_impulse, self.wall_angular_impulse, self.wall_work) = kept
         self._rebuild()
 
     # ------------------------------------------------------------------ running

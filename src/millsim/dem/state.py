@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -29,29 +29,46 @@ class ParticleState:
     inertia: np.ndarray  # (N,) kg m2 (solid sphere 2/5 m R^2)
     material: np.ndarray  # (N,) material index
     kind: np.ndarray  # (N,) BALL or ROCK
-    component: np.ndarray  # (N,) ore type / component id
-    fracture_energy: np.ndarray  # (N,) J/kg, for breakage (nan if unused)
-    damage: np.ndarray  # (N,) accumulated damage D in [0, 1]
+    component: np.ndarray  # (N,) component id (an ore type, for the layers above)
     fixed: np.ndarray  # (N,) bool: not integrated
     particle_id: np.ndarray  # (N,) int64
+    # user columns: name -> (N,) array that the engine carries along (reordering, removal, checkpoints) and never
+    # reads; the layers above keep their per-particle quantities here (a rock's fracture energy, its damage)
+    columns: dict = field(default_factory=dict)
 
     @classmethod
     def empty(cls):
         return cls(_empty((0, 3)), _empty((0, 3)), _empty((0, 3)), _empty((0, 3)), _empty((0, 3)), _empty(0),
-                   _empty(0), _empty(0), _empty(0, np.int64), _empty(0, np.int8), _empty(0, np.int32), _empty(0),
-                   _empty(0), _empty(0, np.bool_), _empty(0, np.int64))
+                   _empty(0), _empty(0), _empty(0, np.int64), _empty(0, np.int8), _empty(0, np.int32),
+                   _empty(0, np.bool_), _empty(0, np.int64))
 
     def __len__(self):
         return self.radius.size
 
+    def _arrays(self):
+        return [f.name for f in fields(self) if f.name != "columns"]
+
     def append(self, other: "ParticleState"):
-        for f in fields(self):
-            setattr(self, f.name, np.concatenate([getattr(self, f.name), getattr(other, f.name)]))
+        """Append the rows of ``other``; a user column that one side lacks is NaN (or 0 for integers) there."""
+        n_self, n_other = len(self), len(other)
+        for name in self._arrays():
+            setattr(self, name, np.concatenate([getattr(self, name), getattr(other, name)]))
+        for name in set(self.columns) | set(other.columns):
+            mine = self.columns.get(name)
+            theirs = other.columns.get(name)
+            like = mine if mine is not None else theirs
+            blank = np.nan if like.dtype.kind == "f" else 0
+            mine = mine if mine is not None else np.full(n_self, blank, like.dtype)
+            theirs = theirs if theirs is not None else np.full(n_other, blank, like.dtype)
+            self.columns[name] = np.concatenate([mine, theirs.astype(like.dtype)])
 
     def take(self, index):
         """Keep the rows ``index`` in that order (reordering or removal)."""
-        for f in fields(self):
-            setattr(self, f.name, np.ascontiguousarray(getattr(self, f.name)[index]))
+        for name in self._arrays():
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[index]))
+        for name, values in self.columns.items():
+            self.columns[name] = np.ascontiguousarray(values[index])
 
     def nbytes(self):
-        return sum(getattr(self, f.name).nbytes for f in fields(self))
+        return sum(getattr(self, name).nbytes for name in self._arrays()) + sum(
+            v.nbytes for v in self.columns.values())

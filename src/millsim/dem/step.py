@@ -22,8 +22,8 @@ from millsim.dem.pool import PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, pool_low
 
 ENDED_LIST_CAPACITY = 256  # ended contacts listed per chunk and step before the full scan takes over ...
 ENDED_PER_PARTICLE = 1 / 32  # ... plus this many per particle of the chunk's share: in a dense charge some
-# 0.5 % of the particles end a contact each step, and the serial full scan over every pair that an
-# overflowing list falls back to cost a 1M-particle run a seventh of its time (116 against 99 ns per step)
+# 0.5 % of the particles end a contact each step, and an overflowing list falls back to a serial scan over
+# every pair (its cost at 1M particles: VALIDATION.md, scaling)
 
 
 @njit(cache=True)

@@ -92,7 +92,7 @@ class SteadyState:
 
 def steady_state_time(time, signal, window, band):
     """When ``signal`` settles: the start of the first window (of ``window`` s) from which every later
-    window mean lies within ``band`` of the mean of the last window (seed 001: the charge's centre of
+    window mean lies within ``band`` of the mean of the last window (Lvov & Chitalov 2021: the charge's centre of
     mass staying within a band). Returns a :class:`SteadyState`; time_s is None if only the last
     window qualifies."""
     t = np.asarray(time, float)
@@ -174,7 +174,7 @@ class VelocityField:
 def warmed_up(time, com, power, t_start, window, com_band, power_band=0.05, n_windows=3):
     """Whether a mill started at ``t_start`` has reached steady state: the last ``n_windows`` window
     means (windows of ``window`` s, half a revolution say) of the centre of mass (x and y) lie within
-    ``com_band`` (m) of their mean (seed 001's criterion, +/- 0.15 m there) and those of the power within
+    ``com_band`` (m) of their mean (Lvov & Chitalov's (2021) criterion, +/- 0.15 m there) and those of the power within
     ``power_band`` of its mean (a fraction)."""
     t = np.asarray(time, float)
     if t.size == 0 or t[-1] - t_start < n_windows * window:

@@ -61,7 +61,7 @@ class DrumSlice:
             raise InputError(f"lifter_height = {self.lifter_height!r} m is invalid: it must lie in [0, D/4)")
         if self.length < 3 * self.ball_diameter:
             raise InputError(f"length = {self.length!r} m is invalid: a periodic slice must be at least three ball "
-                             f"diameters long ({3 * self.ball_diameter:g} m; seed 003)")
+                             f"diameters long ({3 * self.ball_diameter:g} m; Rodriguez et al. 2018)")
 
     @property
     def angular_speed(self):

@@ -1,4 +1,4 @@
-"""From net power at the shell to the power the drive draws: losses in series (seed 001, section 3)."""
+"""From net power at the shell to the power the drive draws: losses in series (Lvov & Chitalov 2021, section 3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Figures of breakage characterisation: P(E) per size, t10 against energy, E50 against size (seed 000 Fig. 7)."""
+"""Figures of breakage characterisation: P(E) per size, t10 against energy, E50 against size (Tavares & Carvalho Fig. 7)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Figures of collision energy spectra (seed 000 Figures 5 and 6, seed 001 Figure 13)."""
+"""Figures of collision energy spectra (Tavares & Carvalho Figures 5 and 6, Lvov & Chitalov 2021 Figure 13)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ def _plt():
 
 
 def plot_cumulative_spectra(runs, path, measure="total", contact_class=None, specific=False):
-    """Cumulative collision frequency against energy, one line per run (seed 000 Figure 5).
+    """Cumulative collision frequency against energy, one line per run (Tavares & Carvalho Figure 5).
 
     runs: {label: spectra Dataset}. contact_class None sums every class. With 95 % bands from the
     batch standard errors when there are several batches.
@@ -84,7 +84,7 @@ def plot_class_spectra(ds, path, measure="total"):
 
 
 def plot_run_comparison(runs, path, quantile=0.8, measure="total"):
-    """Net power, collision frequency and the E80 of several runs side by side (seed 000 Figure 6)."""
+    """Net power, collision frequency and the E80 of several runs side by side (Tavares & Carvalho Figure 6)."""
     plt = _plt()
     labels = list(runs)
     power = [runs[k].attrs["net_power_w"] for k in labels]
@@ -106,7 +106,7 @@ def plot_run_comparison(runs, path, quantile=0.8, measure="total"):
 
 
 def plot_specific_power(ds, path, kind="rock", measure="total", component=0):
-    """Cumulative specific power W_s(j) against specific energy per size class (seed 001 Figure 13)."""
+    """Cumulative specific power W_s(j) against specific energy per size class (Lvov & Chitalov 2021 Figure 13)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     e = ds.specific_energy_j_per_kg.values

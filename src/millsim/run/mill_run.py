@@ -11,8 +11,9 @@ import numpy as np
 
 from millsim._validation import InputError
 from millsim.run.observers import RunObserver
-from millsim.run.protocol import default_protocol, time_step
+from millsim.run.protocol import Hold, Record, Tail, default_protocol, time_step
 from millsim.run.result import ChargeSnapshot, RunResult, RunSummary
+from millsim.run.snapshot import read_snapshot, write_snapshot
 
 CHUNK_S = 0.1  # simulated seconds between observer calls and checkpoint tests
 
@@ -76,6 +77,7 @@ class MillRun:
         self.wall_s = 0.0
         # what the phases measure
         self.rotation_started_at = None
+        self.record_started_at = None
         self.warmup_s = None
         self.warmup_steady = False
         self.n_rev, self.batch = 0, 0.0
@@ -89,8 +91,9 @@ class MillRun:
 
     @property
     def end_time(self):
-        """Simulated time (s) at which the default protocol ends: run.settle + run.simulated."""
-        return self.case.run.settle + self.case.run.simulated
+        """Simulated time (s) at which the protocol ends (its last phase with an end time)."""
+        ends = [p.end_time_s for p in self.protocol if hasattr(p, "end_time_s")]
+        return max(ends) if ends else self.case.run.settle + self.case.run.simulated
 
     @property
     def finished(self):
@@ -171,6 +174,7 @@ class MillRun:
         self._result = self._make_result()
         if self.output is not None:
             self._result.to_folder(self.output)
+            self.write_snapshot(self.output / "snapshot.h5")
             self.checkpoint_path.unlink(missing_ok=True)  # the run is complete: its results replace it
         self.observer.finished(self)
         return True
@@ -185,6 +189,108 @@ class MillRun:
         if self._result is None:
             raise InputError("the run has not finished: call advance() (or run()) until it returns True")
         return self._result
+
+    # ------------------------------------------------------------------ changing the charge
+    def change_charge(self, remove=None, add=None, resize=None):
+        """Remove, resize and add bodies between phases (or after the run), the walls' angle and the time kept.
+
+        ``remove``: particle ids. ``resize``: (ids, diameters in m). ``add``: a mapping with ``positions``
+        ((N, 3) m), ``diameters`` (m), ``material`` (a case material), ``kind`` ("ball" or "rock", default
+        "rock") and optionally ``velocities`` ((N, 3) m/s). Bodies that would reach into the liner or past
+        the ends of the simulated length, or overlap other bodies, by more than 1 % of their radius are refused
+        and nothing changes. A smaller body lowers the time step. Then :meth:`continue_for` runs on.
+        """
+        from millsim.case.build import liner_penetration
+
+        if self.steps_left not in (None, 0) or self.recorder is not None:
+            raise InputError(f"the charge can change between phases only (now in {self.phase.name!r}): call "
+                             f"change_charge after advance() returns")
+        sim, case = self.simulation, self.case
+        if add is not None:
+            unknown = set(add) - {"positions", "diameters", "material", "kind", "velocities"}
+            if unknown or not {"positions", "diameters", "material"} <= set(add):
+                raise InputError(f"add = {sorted(add)}: give positions, diameters and material (optionally kind and "
+                                 f"velocities){f'; unknown: {sorted(unknown)}' if unknown else ''}")
+            if add["material"] not in case.materials:
+                raise InputError(f"add: material {add['material']!r} is not a case material; valid: "
+                                 f"{sorted(case.materials)}")
+            pos = np.atleast_2d(np.asarray(add["positions"], float))
+            d = np.broadcast_to(np.asarray(add["diameters"], float), (pos.shape[0],))
+            if pos.shape[1] != 3 or not (np.all(np.isfinite(pos)) and np.all(d > 0) and np.all(np.isfinite(d))):
+                raise InputError("add: positions must be a finite (N, 3) array (m) and diameters > 0 (m)")
+            self._check_clear_of_liner(liner_penetration(self.model, pos, d / 2), d / 2, "added body")
+        if resize is not None:
+            ids, diameters = resize
+            ids = np.atleast_1d(np.asarray(ids, np.int64))
+            row_of = {int(p): k for k, p in enumerate(sim.state.particle_id)}
+            missing = [int(i) for i in ids if int(i) not in row_of]
+            if missing:
+                raise InputError(f"resize: particle id {missing[0]} does not exist")
+            rows = np.array([row_of[int(i)] for i in ids], np.int64)
+            d_new = np.broadcast_to(np.asarray(diameters, float), ids.shape)
+            where = sim.state.position[rows]
+            self._check_clear_of_liner(liner_penetration(self.model, where, d_new / 2), d_new / 2, "resized body")
+        if remove is not None:
+            sim.remove_particles(remove)
+        if resize is not None:
+            sim.resize_particles(ids, d_new / 2)
+        if add is not None:
+            sim.add_particles(pos, d / 2, add["material"], kind=add.get("kind", "rock"),
+                              velocities=add.get("velocities"))
+        self.model.update_fillings()
+
+    @staticmethod
+    def _check_clear_of_liner(penetration, radius, what):
+        worst = int(np.argmax(penetration / radius)) if penetration.size else 0
+        if penetration.size and penetration[worst] > 0.01 * radius[worst]:
+            raise InputError(f"{what} {worst} would reach {penetration[worst] * 1e3:.3g} mm into the liner or past "
+                             f"the ends of the simulated length (at most 1 % of its radius, "
+                             f"{0.01 * radius[worst] * 1e3:.3g} mm); move it inward")
+
+    def continue_for(self, record_s, hold_s=0.0):
+        """Append a hold of ``hold_s`` (the charge finds its motion again) and a record phase of ``record_s``
+        (whole revolutions of it) to the protocol; :meth:`advance` then runs them and makes a new result,
+        averaged over the new record phase."""
+        for name, value in (("record_s", record_s), ("hold_s", hold_s)):
+            if not (np.isfinite(value) and value >= 0):
+                raise InputError(f"{name} = {value!r} is invalid: it must be >= 0 (s)")
+        if not record_s > 0:
+            raise InputError(f"record_s = {record_s!r} is invalid: it must be > 0 (s)")
+        t = self.simulation.time
+        self.protocol += [Hold(t + hold_s), Record(t + hold_s + record_s), Tail(t + hold_s + record_s)]
+        self._result = None
+
+    # ------------------------------------------------------------------ snapshots
+    def write_snapshot(self, path):
+        """The particles, the walls' angles and speeds, and the time, as HDF5 (:mod:`millsim.run.snapshot`)."""
+        return write_snapshot(path, self)
+
+    @classmethod
+    def from_snapshot(cls, case, path, output=None, *, observer=None):
+        """A run of ``case`` that starts from the bodies, wall angles and time of a snapshot written by
+        :meth:`write_snapshot` (contacts start afresh: the first steps differ from the run that wrote it).
+        A snapshot of a turning mill goes on at speed (no settling, no spin-up); one at rest starts the
+        default protocol. The snapshot must be of the same mill and liner."""
+        from millsim.case import build_mill
+
+        data = read_snapshot(path, case)
+        model = build_mill(case, place_charge=False)
+        sim = model.sim
+        for (material, kind) in dict.fromkeys(zip(data["material"], data["kind"])):
+            sel = (data["material"] == material) & (data["kind"] == kind)
+            sim.add_particles(data["position"][sel], data["radius"][sel], material, kind=kind,
+                              velocities=data["velocity"][sel], angular_velocities=data["angular_velocity"][sel],
+                              columns={k: v[sel] for k, v in data["columns"].items()},
+                              overlap_tolerance=sim.max_overlap_fraction)
+        for w, (angle, speed) in enumerate(zip(data["wall_angle"], data["wall_angular_speed"])):
+            sim.set_wall_angle(w, angle)
+            sim.set_wall_angular_speed(w, speed)
+        sim.time = float(data["time"])
+        model.update_fillings()
+        rotating = bool(np.any(data["wall_angular_speed"] != 0))
+        run = cls(case, output, model=model, observer=observer, case_file=f"(snapshot {path})",
+                  protocol=default_protocol(case, start_time=sim.time, rotating=rotating))
+        return run
 
     # ------------------------------------------------------------------ checkpoints
     def checkpoint(self, path=None):
@@ -239,7 +345,7 @@ class MillRun:
 
         case, model, power, shape, spectra = self.case, self.model, self.power, self.shape, self.spectra
         sim, rs, period = model.sim, case.run, self.period
-        since = rs.settle + self.warmup_s
+        since = self.record_started_at
         mean_w, se_w = power.mean_and_stderr(since=since, period=period)
         try:
             toe, shoulder = shape.angles()

@@ -9,7 +9,6 @@ holds everything.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from millsim._validation import InputError
@@ -92,10 +91,11 @@ class WarmUp(Phase):
 @dataclass
 class Record(Phase):
     """Collision energy spectra, the charge shape (toe and shoulder) and the mean velocity field over whole
-    revolutions, from the end of the warm-up until ``rotation_s`` after the start of rotation (one
-    part-revolution batch when less than a revolution is left). Ends with the last whole batch."""
+    revolutions from the phase's start, as many as end by ``end_time_s`` (s of simulated time; one
+    part-revolution batch when less than a revolution is left). Ends with the last whole batch; the power of
+    the result is averaged from the phase's start."""
 
-    rotation_s: float
+    end_time_s: float
     name = "record"
 
     def begin(self, run):
@@ -103,9 +103,13 @@ class Record(Phase):
         from millsim.spectra import SpectraRecorder
 
         case, sim = run.case, run.simulation
-        left = self.rotation_s - run.warmup_s
+        run.record_started_at = sim.time
+        left = self.end_time_s - sim.time
         run.n_rev, run.batch = int(left / run.period + 1e-9), run.period
         if run.n_rev < 1:
+            if not left > 0:
+                raise InputError(f"the record phase starts at t = {sim.time:.6g} s, at or after its end "
+                                 f"({self.end_time_s:.6g} s): lengthen run.simulated")
             run.batch, run.n_rev = left, 1
             run.say("note", f"{left:.3g} s after the warm-up is less than one revolution ({run.period:.3g} s); "
                             f"the spectra cover that part-revolution only")
@@ -125,27 +129,36 @@ class Record(Phase):
     def end(self, run):
         run.spectra = run.recorder.finish()
         run.recorder = None
+        run.simulation.detach(run.shape)
+        run.simulation.detach(run.velocity)
 
 
 @dataclass
-class Tail(Phase):
-    """Whatever is left until ``end_time_s`` (s of simulated time), with nothing collected but the power trace."""
+class Hold(Phase):
+    """The mill turns on until ``end_time_s`` (s of simulated time), nothing collected but the power trace: the
+    charge finds its motion again after a change."""
 
     end_time_s: float
-    name = "tail"
+    name = "hold"
 
     def begin(self, run):
         sim = run.simulation
-        return int(round((self.end_time_s - sim.time) / time_step(sim)))
+        return max(0, int(round((self.end_time_s - sim.time) / time_step(sim))))
 
 
-def default_protocol(case):
-    """The protocol of ``case.run``: settle, warm-up (fixed or automatic, with the spin-up), record, tail."""
+@dataclass
+class Tail(Hold):
+    """Whatever is left of the run after the last whole revolution recorded, until ``end_time_s``."""
+
+    name = "tail"
+
+
+def default_protocol(case, start_time=0.0, rotating=False):
+    """The protocol of ``case.run`` from ``start_time`` (s): settle, warm-up (fixed or automatic, with the
+    spin-up), record, tail. A charge already ``rotating`` (a run continued from a snapshot of a turning mill)
+    skips the settling and the spin-up, and ``run.simulated`` counts from ``start_time``."""
     rs = case.run
-    if not (math.isfinite(rs.simulated) and rs.simulated > 0):
-        raise InputError(f"run.simulated = {rs.simulated!r} is invalid: it must be > 0 (s)")
     auto = rs.warmup == "auto"
-    return [Settle(rs.settle),
-            WarmUp(None if auto else rs.warmup, rs.warmup_max, case.spin_up_time()),
-            Record(rs.simulated),
-            Tail(rs.settle + rs.simulated)]
+    warm = WarmUp(None if auto else rs.warmup, rs.warmup_max, 0.0 if rotating else case.spin_up_time())
+    end = start_time + rs.simulated + (0.0 if rotating else rs.settle)
+    return ([] if rotating else [Settle(rs.settle)]) + [warm, Record(end), Tail(end)]

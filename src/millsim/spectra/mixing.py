@@ -1,7 +1,7 @@
-"""Mixing and segregation of the charge in the mill section (seed 003, Rodriguez, Carvalho & Tavares 2018).
+"""Mixing and segregation of the charge in the mill section (Rodriguez, Carvalho & Tavares 2018).
 
 - :func:`section_rsd`: relative standard deviation of particle counts over a grid of the section
-  (seed 003 eq. 1);
+  (Rodriguez et al. 2018 eq. 1);
 - :func:`radial_distribution`: where each size class sits between the axis and the shell;
 - :func:`unsuccessful_collisions`: ball-ball collisions with no rock caught between the balls.
 """
@@ -16,7 +16,7 @@ from millsim._validation import InputError
 def section_rsd(x, y, radius, n_cells=20):
     """RSD of particle counts over the occupied cells of an n x n grid across the mill section (-).
 
-    RSD = sigma / mean of the counts of the cells that hold particles (seed 003 eq. 1, whose text as
+    RSD = sigma / mean of the counts of the cells that hold particles (Rodriguez et al. 2018 eq. 1, whose text as
     extracted writes it as (1/n) sum sigma/x_i: averaged over snapshots, that is this value's mean).
     x, y: positions in the section plane relative to the axis (m); radius: the mill's inside radius
     (m). The lower the RSD, the more uniformly the particles fill the charge. nan for < 2 cells.

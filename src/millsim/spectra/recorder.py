@@ -14,70 +14,11 @@ import math
 import numpy as np
 
 from millsim._validation import InputError, require_positive, require_range
-from millsim.spectra.classes import COLLISION_ENERGY_BINS, SPECIFIC_ENERGY_BINS, SizeClasses
-from millsim.spectra.mixing import radial_distribution, section_rsd, unsuccessful_collisions
+from millsim.spectra.batcher import MixingSampler, SpectraBatcher, default_size_classes, work_on_charge
+from millsim.spectra.classes import COLLISION_ENERGY_BINS, SPECIFIC_ENERGY_BINS
+from millsim.spectra.mixing import unsuccessful_collisions
 from millsim.spectra.records import make_records
-from millsim.spectra.spectra import KINDS, SpectraAccumulator
-
-
-def work_on_charge(sim):
-    """Work the walls have done on the particles so far, J (minus the walls' own torque . Omega work)."""
-    return -float(sim.wall_work.sum())
-
-
-def default_size_classes(diameters):
-    """The sqrt(2) series anchored at 1 mm that spans ``diameters`` (m)."""
-    d = np.asarray(diameters, float)
-    lo = math.floor(math.log(d.min() / 1e-3, math.sqrt(2.0)) + 1e-9)
-    hi = math.floor(math.log(d.max() / 1e-3, math.sqrt(2.0)) + 1e-9) + 1
-    return SizeClasses(tuple(1e-3 * math.sqrt(2.0) ** np.arange(lo, hi + 1)))
-
-
-class MixingSampler:
-    """Per batch: section RSD of each kind (seed 003 eq. 1) and the radial distribution of each size class."""
-
-    def __init__(self, mill_radius, size_classes, axis_origin=(0.0, 0.0), n_cells=20, n_bands=20):
-        if not mill_radius > 0:
-            raise InputError(f"mill_radius = {mill_radius!r} is invalid: it must be > 0 (m)")
-        self.mill_radius = float(mill_radius)
-        self.size_classes = size_classes
-        self.axis_origin = np.asarray(axis_origin, float)
-        self.n_cells = int(n_cells)
-        self.n_bands = int(n_bands)
-        self.batches = []
-        self._open()
-
-    def _open(self):
-        self._rsd = [[] for _ in KINDS]
-        self._radial = np.zeros((len(KINDS), self.size_classes.n, self.n_bands))
-        self._n = 0
-
-    def sample(self, position, diameter, kind):
-        x = position[:, 0] - self.axis_origin[0]
-        y = position[:, 1] - self.axis_origin[1]
-        k = self.size_classes.index(diameter, "a particle in the mill")
-        for kk in range(len(KINDS)):
-            sel = kind == kk
-            if np.count_nonzero(sel) >= 2:
-                self._rsd[kk].append(section_rsd(x[sel], y[sel], self.mill_radius, self.n_cells))
-                frac, _ = radial_distribution(x[sel], y[sel], self.mill_radius, k[sel], self.size_classes.n,
-                                              self.n_bands)
-                self._radial[kk] += np.nan_to_num(frac)
-        self._n += 1
-
-    def close_batch(self):
-        rsd = np.array([np.nanmean(r) if r else np.nan for r in self._rsd])
-        self.batches.append(dict(rsd=rsd, radial=self._radial / max(self._n, 1)))
-        self._open()
-
-    def to_dataset_vars(self):
-        radial = np.stack([b["radial"] for b in self.batches]).mean(axis=0)
-        return dict(
-            section_rsd=(("batch", "kind"), np.stack([b["rsd"] for b in self.batches]),
-                         dict(long_name="relative standard deviation of counts over the section grid (seed 003 eq. 1)")),
-            radial_fraction=(("kind", "size_class", "radial_band"), radial,
-                             dict(long_name="fraction of the class's particles in each band of r/R")),
-        ), dict(radial_band=(np.arange(self.n_bands) + 0.5) / self.n_bands)
+from millsim.spectra.spectra import SpectraAccumulator
 
 
 class SpectraRecorder:
@@ -125,6 +66,7 @@ class SpectraRecorder:
         self.accumulator = SpectraAccumulator(self.size_classes, self.n_components, energy_split, youngs, poisson,
                                               collision_bins, specific_bins, wall_roles)
         self.mixing = MixingSampler(mill_radius, self.size_classes, axis_origin) if mill_radius is not None else None
+        self.batcher = SpectraBatcher(self.accumulator, samples_per_batch, self._mark(), self.mixing)
         self.batch_duration = float(batch_duration)
         self.samples_per_batch = int(samples_per_batch)
         self.gap_fraction = float(gap_fraction)
@@ -139,9 +81,6 @@ class SpectraRecorder:
 
             self._store = SpectraStore(store, sim, self.batch_duration, self.samples_per_batch, names, youngs,
                                        poisson, wall_roles, self._wall_materials, self.attrs)
-        self.accumulator.open_batch()
-        self._n_in_batch = 0
-        self._batch_start = self._mark()
         self._t_start = float(sim.time)
         self._start_step = sim.step
         self._finished = False
@@ -159,7 +98,7 @@ class SpectraRecorder:
 
     def _on_events(self, rows):
         rec = make_records(rows, self.sim.state, self._wall_materials)
-        self.accumulator.add(rec)
+        self.batcher.add_records(rec)
         if self._store is not None:
             self._store.add_records(rec)
         if self._capture_logger is not None:
@@ -187,25 +126,14 @@ class SpectraRecorder:
         if self._finished:
             return
         st = sim.state
-        self.accumulator.add_holdup(2.0 * st.radius, st.mass, st.kind, st.component)
-        if self.mixing is not None:
-            self.mixing.sample(st.position, 2.0 * st.radius, st.kind)
         if self._store is not None:
             self._store.add_sample(sim)
-        self._n_in_batch += 1
-        if self._n_in_batch == self.samples_per_batch:
-            if self._capture_logger is not None:
-                self._check_captures(sim)
-            end = self._mark()
-            t0, w0, e0 = self._batch_start
-            self.accumulator.close_batch(end[0] - t0, end[1] - w0, end[2] - e0)
-            if self.mixing is not None:
-                self.mixing.close_batch()
+        closing = self.batcher.closes_next
+        if closing and self._capture_logger is not None:
+            self._check_captures(sim)
+        if self.batcher.add_sample(2.0 * st.radius, st.mass, st.kind, st.component, st.position, self._mark):
             self._unsuccessful.append(tuple(self._bb))
             self._bb = [0, 0]
-            self.accumulator.open_batch()
-            self._batch_start = end
-            self._n_in_batch = 0
 
     def steps_for_batches(self, n_batches):
         """Steps to run from now until ``n_batches`` whole batches have closed in all."""
@@ -232,10 +160,7 @@ class SpectraRecorder:
         attrs = dict(millsim_version=millsim.__version__, batch_duration_s=self.batch_duration,
                      samples_per_batch=self.samples_per_batch, time_step_s=self.sim.time_step,
                      started_at_s=self._t_start, **self.attrs)
-        ds = self.accumulator.result(attrs)
-        if self.mixing is not None:
-            data, coords = self.mixing.to_dataset_vars()
-            ds = ds.assign_coords(coords).assign(data)
+        ds = self.batcher.result(attrs)
         if self._capture_logger is not None:
             checked = np.array([u[0] for u in self._unsuccessful], float)
             bad = np.array([u[1] for u in self._unsuccessful], float)

@@ -1,7 +1,7 @@
 """Collision energy spectra: collision records binned by class and energy, batch by batch.
 
 A batch is a stretch of simulated time (a whole revolution, normally); means over batches and their
-standard errors give the confidence bands. Definitions (seed 000 section 3.1; notes/models.md 6.5):
+standard errors give the confidence bands. Definitions (Tavares & Carvalho section 3.1; notes/models.md 6.5):
 
 - collision energy E (J) of a record, by measure: ``normal`` (e_normal), ``shear`` (e_tangential),
   ``rolling`` (e_rolling), ``total`` (all three: the whole dissipated energy) and ``impact``
@@ -12,7 +12,7 @@ standard errors give the confidence bands. Definitions (seed 000 section 3.1; no
   collision energy (energy split by stiffness or by mass, millsim.breakage.energy_split);
 - cumulative specific power of rock size class j, W_s(j, >= e) = (energy taken by rocks of class j
   in collisions with specific energy >= e) / (duration * mass of class j in the mill), W/kg
-  (seed 001 Figure 13).
+  (Lvov & Chitalov 2021 Figure 13).
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from millsim._validation import InputError
+from millsim.spectra.batcher import MixingSampler, SpectraBatcher, default_size_classes, work_on_charge
 from millsim.spectra.classes import COLLISION_ENERGY_BINS, SPECIFIC_ENERGY_BINS
 from millsim.spectra.records import RECORD_DTYPE
 from millsim.spectra.spectra import SpectraAccumulator
@@ -45,7 +46,6 @@ class SpectraStore:
         import h5py
 
         import millsim
-        from millsim.spectra.recorder import work_on_charge
 
         self.path = Path(path)
         self.tmp = self.path.with_name(self.path.name + ".partial")
@@ -112,8 +112,6 @@ class SpectraStore:
             self._n_pending = 0
 
     def add_sample(self, sim):
-        from millsim.spectra.recorder import work_on_charge
-
         st = sim.state
         row = np.zeros(1, SAMPLE_DTYPE)
         row[0] = (sim.time, self.n_records, work_on_charge(sim), sim.kinetic_energy() + sim.potential_energy())
@@ -141,8 +139,6 @@ def spectra_from_store(path, size_classes=None, energy_split="stiffness", collis
     """
     import h5py
 
-    from millsim.spectra.recorder import MixingSampler, default_size_classes
-
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path} does not exist: collision records are written by a run with --record-events "
@@ -167,29 +163,17 @@ def spectra_from_store(path, size_classes=None, energy_split="stiffness", collis
                                  a["youngs_modulus"], a["poisson_ratio"], collision_bins, specific_bins,
                                  json.loads(a["wall_roles"]))
         mixing = MixingSampler(mill_radius, size_classes, axis_origin) if mill_radius is not None else None
-        acc.open_batch()
+        batcher = SpectraBatcher(acc, per_batch, (start["time"], start["work_on_charge"], start["mechanical_energy"]),
+                                 mixing)
         first = 0
-        mark = start
         for k, s in enumerate(samples):
-            acc.add(records[first:s["records_end"]])
+            batcher.add_records(records[first:s["records_end"]])
             first = s["records_end"]
             sl = slice(offset[k], offset[k + 1])
-            acc.add_holdup(diam[sl], mass[sl], kind[sl], comp[sl])
-            if mixing is not None:
-                mixing.sample(pos[sl].astype(float), diam[sl], kind[sl])
-            if (k + 1) % per_batch == 0:
-                acc.close_batch(s["time"] - mark["time"], s["work_on_charge"] - mark["work_on_charge"],
-                                s["mechanical_energy"] - mark["mechanical_energy"])
-                if mixing is not None:
-                    mixing.close_batch()
-                acc.open_batch()
-                mark = s
+            batcher.add_sample(diam[sl], mass[sl], kind[sl], comp[sl], pos[sl].astype(float),
+                               (s["time"], s["work_on_charge"], s["mechanical_energy"]))
     attrs = json.loads(a["attrs"])
     attrs.update(millsim_version=str(a["millsim_version"]), batch_duration_s=float(a["batch_duration_s"]),
                  samples_per_batch=per_batch, time_step_s=float(a["time_step_s"]),
                  started_at_s=float(a["started_at_s"]), source=str(path))
-    ds = acc.result(attrs)
-    if mixing is not None:
-        data, coords = mixing.to_dataset_vars()
-        ds = ds.assign_coords(coords).assign(data)
-    return ds
+    return batcher.result(attrs)
