@@ -1,6 +1,6 @@
-"""Stiffness sensitivity of power and collision energy spectra (issue 4; notes/models.md 6.4).
+"""Stiffness sensitivity of power and collision energy spectra (notes/models.md 6.4).
 
-Runs the embedded lab ball mill slice (millsim run's default case: 300 mm x 50 mm, 1215 balls of
+Runs, through the run layer (millsim.run), the embedded lab ball mill slice (millsim run's default case: 300 mm x 50 mm, 1215 balls of
 10 mm, 75 % of critical) at 0.1x, 1x and 10x the contact stiffness (Young's modulus 1e7, 1e8, 1e9 Pa;
 the time step follows the Rayleigh time), records spectra over whole revolutions after the warm-up,
 and reports how the net power, the energy balance, the collision frequency and the percentiles of
@@ -17,31 +17,30 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import time
 from pathlib import Path
 
-from millsim.mill import DrumSlice
+from millsim.case import default_case
 from millsim.plots.spectra import plot_cumulative_spectra, plot_run_comparison
-from millsim.spectra import SpectraRecorder, spectra_summary
+from millsim.run import run_case
+from millsim.spectra import spectra_summary
 
 OUT = Path(__file__).resolve().parent / "results"
 
 
 def run_one(youngs, revolutions, warmup):
-    case = DrumSlice(youngs_modulus=youngs)
-    sim = case.build()
-    sim.run(0.2)
-    case.start_rotation(sim)
-    sim.run(warmup)
-    period = 2 * math.pi / case.angular_speed
-    rec = SpectraRecorder(sim, period, mill_radius=case.diameter / 2)
-    t0 = time.perf_counter()
-    sim.run(steps=rec.steps_for_batches(revolutions))
-    wall = time.perf_counter() - t0
-    ds = rec.finish()
+    """The embedded lab mill at Young's modulus ``youngs`` (Pa) through the run layer: settle 0.2 s, a fixed
+    warm-up, then ``revolutions`` whole revolutions recorded."""
+    base = default_case()
+    period = 2 * math.pi / abs(base.angular_speed())
+    overrides = {"run.settle": "0.2 s", "run.warmup": f"{warmup!r} s",
+                 "run.simulated": f"{warmup + revolutions * period + 1e-3!r} s", "run.vtk_every": "0 s",
+                 **{f"materials.{m}.youngs_modulus": f"{youngs:g} Pa" for m in base.materials}}
+    result = run_case(base.with_overrides(overrides))
+    ds, wall = result.spectra, result.summary.wall_s
+    sim_time_step = result.summary.time_step_s
     head = spectra_summary(ds)
     bb, bl = head["contact_classes"]["ball-ball"], head["contact_classes"]["ball-liner"]
-    row = dict(youngs_modulus_pa=youngs, time_step_s=sim.time_step, wall_s=wall,
+    row = dict(youngs_modulus_pa=youngs, time_step_s=sim_time_step, wall_s=wall,
                net_power_w=head["net_power_w"], net_power_w_stderr=float(ds.net_power_w.std(ddof=1)
                                                                          / math.sqrt(ds.sizes["batch"])),
                energy_balance=head["energy_balance"],
