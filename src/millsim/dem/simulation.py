@@ -110,6 +110,7 @@ class Simulation:
         self.event_full_scans = 0  # steps whose ended contacts overflowed their lists (a slow serial scan)
         self.wall_contacts_lost = 0  # open wall contacts whose particle left the near-wall list (must stay 0)
         self._next_id = 0
+        self._pending_index = None  # old row -> new row of a reordering the next rebuild must apply to contacts
         self._event_buffer = np.zeros((int(event_buffer_size), N_EV))
         self._ready = False
         self.time_step = None
@@ -433,7 +434,7 @@ class Simulation:
             st.position[:, 2] = zlo + np.mod(st.position[:, 2] - zlo, zhi - zlo)
         if first or self.n_rebuilds % self.sort_every == 0:
             self._sort_for_locality()
-        new_index = getattr(self, "_pending_index", None)
+        new_index = self._pending_index
         if new_index is None:
             new_index = np.arange(n, dtype=np.int64)
         self._pending_index = None
@@ -510,7 +511,7 @@ class Simulation:
         """Apply a reordering/removal to the particles; contacts follow at the next rebuild."""
         self.state.take(index)
         if self._ready:
-            prev = getattr(self, "_pending_index", None)
+            prev = self._pending_index
             self._pending_index = old_to_new if prev is None else np.where(prev >= 0, old_to_new[np.maximum(prev, 0)], -1)
             if rebuild:
                 self._rebuild()
@@ -520,7 +521,7 @@ class Simulation:
         explicit ``time_step`` stays, and is checked at the next run), a larger one widens the walls' search
         reach (their accumulated force, torque and work carried over), and the neighbour list is rebuilt with
         every contact kept."""
-        prev = getattr(self, "_pending_index", None)
+        prev = self._pending_index
         self._pending_index = np.arange(old_index.size, dtype=np.int64) if prev is None else prev
         if self.requested_time_step is None:
             self.time_step = min(self.time_step, float(self._time_step_estimates()[0]))
