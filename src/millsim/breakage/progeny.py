@@ -197,13 +197,20 @@ def appearance_function(size_edges_mm, t10, tn_model=None):
     upper, lower = edges[:-1], edges[1:]
     parent = np.where(lower > 0, np.sqrt(upper * np.maximum(lower, 1e-300)), upper / math.sqrt(2.0))
     b = np.zeros((n, n))
-    for j in range(n):
-        # cumulative passing at the lower edges of classes j..n-1, then 0 (the sink's bottom)
-        cum = np.empty(n - j + 1)
-        cum[0] = 1.0
-        cum[1:] = progeny_cumulative(lower[j:] / parent[j], float(t10s[j]), tn_model)
-        cum[-1] = 0.0
-        b[j:, j] = cum[:-1] - cum[1:]
+    # columns that share a t10 share one progeny curve: evaluate it once at all their size ratios
+    for t10_value in np.unique(t10s):
+        cols = np.nonzero(t10s == t10_value)[0]
+        ratios = np.concatenate([lower[j:] / parent[j] for j in cols])
+        passing = progeny_cumulative(ratios, float(t10_value), tn_model)
+        start = 0
+        for j in cols:
+            # cumulative passing at the lower edges of classes j..n-1, then 0 (the sink's bottom)
+            cum = np.empty(n - j + 1)
+            cum[0] = 1.0
+            cum[1:] = passing[start:start + n - j]
+            cum[-1] = 0.0
+            start += n - j
+            b[j:, j] = cum[:-1] - cum[1:]
     return b
 
 
