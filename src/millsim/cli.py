@@ -137,7 +137,9 @@ def _advance(mill_run, observer, stop_at):
                       + (f"continue with: millsim run --resume {output}" if mill_run.case.run.checkpoint_every
                          else "no checkpoint (run.checkpoint_every is off)"))
         raise typer.Exit(code=3)
-    _print_summary(mill_run.result(), output)
+    result = mill_run.result()
+    _print_summary(result, output)
+    return result
 
 
 def _print_summary(result, output):
@@ -238,6 +240,147 @@ def spectra(
     if compare is not None:
         plot_cumulative_spectra(runs, compare.with_name(compare.stem + "_spectra.png"))
         plot_run_comparison(runs, compare.with_name(compare.stem + "_runs.png"))
+
+
+def _pbm_case(folder):
+    """The case of a results folder, with the embedded batch [pbm] section when it has none."""
+    from millsim.case import default_grinding_case_text, load_case
+
+    case_file = folder / "case.toml"
+    if not case_file.is_file():
+        raise typer.BadParameter(f"{folder} is not a millsim results folder (no case.toml)", param_hint="DIR")
+    case = load_case(case_file)
+    if case.pbm is None:
+        import tomllib
+
+        extra = tomllib.loads(default_grinding_case_text())
+        data = tomllib.loads(case_file.read_text())
+        data["pbm"] = extra["pbm"]
+        import tomli_w
+
+        case = load_case(tomli_w.dumps(data))
+        console.print("the case has no \\[pbm] section: using the embedded batch grinding one "
+                      "(millsim simulate --show-default shows it)")
+    return case
+
+
+def _run_and_report_pbm(case, spectra_ds, net_power_w, output):
+    from millsim.pbm import run_pbm
+
+    result = run_pbm(case, spectra_ds, net_power_w=net_power_w, observer=_ConsoleObserver())
+    result.to_folder(output)
+    _print_pbm(result, output)
+    return result
+
+
+def _print_pbm(result, output):
+    s = result.summary
+    t = result.trajectory
+    g = t.grid
+    sizes = [x for x in (2.0, 1.0, 0.5, 0.25, 0.125, 0.075) if g.lower_mm[-2] < x < g.upper_mm[0]]
+    psd = Table(title=f"hold-up size distribution against time ({s['mode']})")
+    psd.add_column("time (min)")
+    for x in sizes:
+        psd.add_column(f"% < {x:g} mm", justify="right")
+    psd.add_column("P80 (mm)", justify="right")
+    import numpy as np
+
+    from millsim.plots.pbm import _passing
+
+    edges = np.asarray(g.upper_mm)
+    for k, time_s in enumerate(t.times_s):
+        passing = _passing(t.holdup_kg[k].sum(axis=(0, 2)))
+        row = [f"{time_s / 60:.3g}"]
+        for x in sizes:
+            row.append(f"{np.interp(np.log(x), np.log(edges[::-1]), passing[::-1]):.1f}")
+        row.append(f"{s['p80_mm_by_time'][k]:.3g}")
+        psd.add_row(*row)
+    console.print(psd)
+    table = Table(title="millsim population balance: summary", show_header=False)
+    rows = [("classes", f"{s['size_classes']} sizes x {s['energy_classes']} fracture-energy classes x "
+                        f"{len(s['components'])} component(s)"),
+            ("mass balance", f"{s['mass_balance_relative_error']:.1e} (relative)"),
+            ("hold-up at the end", f"{s['holdup_kg']:.4g} kg"),
+            ("P80", f"{s['feed_p80_mm']:.3g} mm -> {s['product_p80_mm']:.3g} mm"),
+            ("net power (DEM)", "n/a" if s["net_power_kw"] is None else f"{s['net_power_kw']:.3g} kW"),
+            ("specific energy", "n/a" if s["specific_energy_kwh_per_t"] is None
+             else f"{s['specific_energy_kwh_per_t']:.3g} kWh/t"),
+            ("throughput", "batch" if s["throughput_t_per_h"] is None else f"{s['throughput_t_per_h']:.4g} t/h"),
+            ("steady state", "n/a (batch)" if s["steady_state_reached"] is None
+             else ("reached" if s["steady_state_reached"] else "not reached")),
+            ("results", str(output))]
+    for label, value in rows:
+        table.add_row(label, value)
+    console.print(table)
+
+
+@app.command()
+def pbm(
+    results: Path = typer.Argument(..., help="results folder of a `millsim run` (case.toml, spectra.nc, summary.json)"),
+    output: Path = typer.Option(None, "--output", "-o", help="where to write (default: the results folder)"),
+):
+    """Run the population balance on the spectra of an existing run (its case's [pbm] section).
+
+    Writes pbm_summary.json, pbm.nc and the population-balance figures; prints the size
+    distribution against time.
+    """
+    from millsim._validation import InputError
+    from millsim.spectra import read_spectra_netcdf
+
+    if not (results / "spectra.nc").is_file():
+        raise typer.BadParameter(f"{results} holds no spectra.nc: run `millsim run` first", param_hint="DIR")
+    try:
+        case = _pbm_case(results)
+        ds = read_spectra_netcdf(results / "spectra.nc")
+        summary = json.loads((results / "summary.json").read_text())
+        _run_and_report_pbm(case, ds, summary["net_power_kw"] * 1e3, output or results)
+    except InputError as err:
+        raise typer.BadParameter(str(err)) from None
+
+
+@app.command()
+def simulate(
+    case_file: Path = typer.Argument(None, help="case file with a [pbm] section; none: the embedded batch "
+                                                "ball-mill grinding case"),
+    output: Path = typer.Option(Path("millsim-simulate"), "--output", "-o", help="results folder"),
+    show_default: bool = typer.Option(False, "--show-default", help="print the embedded case and stop"),
+):
+    """Grinding prediction: the DEM of the case, its spectra, then the population balance.
+
+    A ball mill (balls only in the DEM, the ore sub-DEM) needs one DEM run: its spectra do not depend
+    on the ore hold-up (Tavares & Carvalho 2009). Prints the product size distribution against time.
+    """
+    from millsim._validation import InputError
+    from millsim.case import default_grinding_case_text, load_case
+    from millsim.run import MillRun
+
+    if show_default:
+        typer.echo(default_grinding_case_text(), nl=False)
+        return
+    try:
+        case = load_case(case_file) if case_file is not None else load_case(default_grinding_case_text())
+    except InputError as err:
+        raise typer.BadParameter(str(err), param_hint="CASE_FILE") from None
+    if case.pbm is None:
+        raise typer.BadParameter("the case has no [pbm] section (see millsim simulate --show-default)",
+                                 param_hint="CASE_FILE")
+    if case.charge.ore_filling > 0:
+        raise typer.BadParameter("the case has DEM-size rocks (charge.ore_filling > 0): their DEM <-> population "
+                                 "balance cycle is not built yet; run `millsim run CASE` and then `millsim pbm DIR` "
+                                 "for one DEM stage", param_hint="CASE_FILE")
+    observer = _ConsoleObserver()
+    try:
+        mill_run = MillRun(case, output, observer=observer,
+                           case_file=str(case_file) if case_file is not None else "(embedded grinding case)")
+    except InputError as err:
+        raise typer.BadParameter(str(err), param_hint="CASE_FILE") from None
+    console.print(f"[bold]millsim {millsim.__version__}[/]: {case.name}: DEM of {len(mill_run.simulation.state):,} "
+                  f"bodies, then the population balance ({case.pbm.mode}, {case.pbm.duration / 60:.3g} min)")
+    result = _advance(mill_run, observer, None)
+    try:
+        _run_and_report_pbm(case, result.spectra, result.summary.net_power_kw * 1e3, output)
+    except InputError as err:
+        raise typer.BadParameter(str(err)) from None
 
 
 @app.command()

@@ -11,8 +11,15 @@ def default_case_text():
     return resources.files("millsim.case").joinpath("data/default_lab_ball_mill.toml").read_text()
 
 
+def default_grinding_case_text():
+    """The embedded case of ``millsim simulate``: the default lab ball mill with a batch [pbm] section."""
+    pbm = resources.files("millsim.case").joinpath("data/default_grinding.toml").read_text()
+    return default_case_text() + pbm
+
+
 def default_case():
     return load_case(default_case_text())
 
 
-__all__ = ["Case", "MillModel", "build_mill", "case_json_schema", "default_case", "default_case_text", "load_case"]
+__all__ = ["Case", "MillModel", "build_mill", "case_json_schema", "default_case", "default_case_text",
+           "default_grinding_case_text", "load_case"]

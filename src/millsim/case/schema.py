@@ -45,6 +45,9 @@ Time = _quantity("s")
 Density = _quantity("kg/m3")
 Pressure = _quantity("Pa")
 Velocity = _quantity("m/s")
+MassRate = _quantity("kg/s")
+Rate = _quantity("1/s")
+MassPerEnergy = _quantity("kg/J")
 TimeOrAuto = _time_or_auto()
 
 
@@ -342,6 +345,107 @@ class Drive(_Section):
         return self
 
 
+class PbmComponent(_Section):
+    """One component (ore type) of the population balance."""
+
+    name: str = "ore"
+    ore: str = Field("seed002-sag-ore", description="library ore name (millsim ores) or path of an ore TOML file "
+                     "with a [tavares] table")
+    density: Density = Field("2700 kg/m3", description="solid density")
+    share: float = Field(1.0, ge=0.0, le=1.0, description="share of this component in the feed and initial charge")
+
+
+class Pbm(_Section):
+    """The microscale population balance run on the DEM's spectra (millsim.pbm)."""
+
+    mode: Literal["batch", "continuous"] = Field("batch", description="batch grinding of an initial charge, or a "
+                                                 "continuous mill with [feed] and [grate]")
+    components: list[PbmComponent] = Field(default_factory=lambda: [PbmComponent()])
+    top_size: Length = Field("4 mm", description="upper edge of the coarsest size class (sqrt(2) series below it)")
+    bottom_size: Length = Field("0.038 mm", description="the series stops at the first edge at or below it; a "
+                                "sink class holds everything finer")
+    energy_classes: int = Field(20, ge=2, le=60, description="fracture-energy classes per size class")
+    duration: Time = Field("10 min", description="grinding time simulated by the population balance")
+    outputs: int = Field(21, ge=2, le=2000, description="number of output times from 0 to duration")
+    initial_sizes: list[Length] | None = Field(None, description="batch: [largest, smallest] size of the initial "
+                                               "charge, equal mass per size class; none: the top class only",
+                                               json_schema_extra={"unit": "m"})
+    powder_filling: float = Field(1.0, gt=0.0, le=3.0, description="batch charge: share of the ball bed's voids "
+                                  "(at the case's porosity) filled by the ore bed, itself of the same porosity "
+                                  "(Rodriguez et al. 2018)")
+    capture_porosity: float = Field(0.4, ge=0.0, lt=1.0, description="porosity of the bed captured in a collision")
+    capture_layers: float = Field(1.0, gt=0.0, le=10.0, description="layers of particles captured (monolayer: 1)")
+    bed_energy_share: float = Field(1.0, gt=0.0, le=1.0, description="share of a collision's dissipated energy "
+                                    "that the captured bed takes")
+    unsuccessful_share: float | None = Field(None, ge=0.0, lt=1.0, description="share of ball-ball collisions "
+                                             "that catch nothing; none: measured by the spectra, else 0")
+    energy_measure: Literal["normal", "total"] = Field("normal", description="which dissipated energy stresses "
+                                                      "the particles: the normal part (Tavares) or all of it")
+    abrasion_rate: MassPerEnergy = Field("0 kg/J", description="mass worn off DEM-size rocks per joule of shear "
+                                         "energy they take")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if not 0 < self.bottom_size < self.top_size:
+            raise ValueError(f"pbm.bottom_size = {self.bottom_size:g} m is invalid: it must lie in (0, top_size = "
+                             f"{self.top_size:g} m)")
+        if self.initial_sizes is not None:
+            big, small = (self.initial_sizes + [None])[:2]
+            if len(self.initial_sizes) != 2 or not (0 < small <= big <= self.top_size):
+                raise ValueError(f"pbm.initial_sizes = {self.initial_sizes!r} is invalid: give [largest, smallest] "
+                                 f"with 0 < smallest <= largest <= top_size ({self.top_size:g} m)")
+        shares = [c.share for c in self.components]
+        if not self.components or abs(sum(shares) - 1.0) > 1e-6:
+            raise ValueError(f"pbm.components: the shares {shares!r} must sum to 1")
+        names = [c.name for c in self.components]
+        if len(set(names)) != len(names):
+            raise ValueError(f"pbm.components: names {names!r} must be distinct")
+        self._require("pbm", nonnegative=("abrasion_rate",), positive=("duration",))
+        return self
+
+
+class Feed(_Section):
+    """Fresh feed of a continuous mill: solids rate and size distribution (cumulative % passing)."""
+
+    rate: MassRate = Field(description="solids feed rate, e.g. \"1.5 t/h\"")
+    sizes: list[Length] = Field(description="sieve sizes, coarse to fine", json_schema_extra={"unit": "m"})
+    passing: list[float] = Field(description="cumulative % passing each sieve size, the first 100")
+
+    @model_validator(mode="after")
+    def _check(self):
+        self._require("feed", positive=("rate",))
+        if len(self.sizes) != len(self.passing) or len(self.sizes) < 2:
+            raise ValueError(f"feed: sizes ({len(self.sizes)}) and passing ({len(self.passing)}) must have the same "
+                             "length, at least 2")
+        if any(b >= a for a, b in zip(self.sizes, self.sizes[1:])):
+            raise ValueError(f"feed.sizes = {self.sizes!r} is invalid: the sizes must be strictly decreasing")
+        if abs(self.passing[0] - 100.0) > 1e-9 or any(b > a for a, b in zip(self.passing, self.passing[1:])) \
+                or self.passing[-1] < 0:
+            raise ValueError(f"feed.passing = {self.passing!r} is invalid: the distribution must start at 100 % and "
+                             "not increase (it sums to 100 %)")
+        return self
+
+
+class Grate(_Section):
+    """Discharge grate of a continuous mill (millsim.pbm.GrateDischarge)."""
+
+    aperture: Length = Field(description="grate aperture x_g")
+    fine_size: Length = Field(description="x_m: finer solids leave like water")
+    max_discharge_rate: Rate = Field(description="d_max, discharge rate of water and fines, e.g. \"0.01 1/s\"")
+    pebble_port_size: Length | None = Field(None, description="pebble port size x_p")
+    pebble_port_share: float = Field(0.0, ge=0.0, lt=1.0, description="pebble ports' share of the open area")
+
+    @model_validator(mode="after")
+    def _check(self):
+        self._require("grate", positive=("aperture", "fine_size"), nonnegative=("max_discharge_rate",))
+        if not self.fine_size < self.aperture:
+            raise ValueError(f"grate.fine_size = {self.fine_size:g} m is invalid: it must be below the aperture "
+                             f"({self.aperture:g} m)")
+        if self.pebble_port_share > 0 and (self.pebble_port_size is None or self.pebble_port_size <= self.aperture):
+            raise ValueError("grate.pebble_port_size must be given and exceed the aperture when pebble_port_share > 0")
+        return self
+
+
 class Case(_Section):
     """A mill run: the mill, its liner, how it turns, its charge, the materials and the run."""
 
@@ -356,9 +460,20 @@ class Case(_Section):
     contact_model: ContactModelSpec = ContactModelSpec()
     run: Run = Run()
     drive: Drive = Drive()
+    pbm: Pbm | None = None
+    feed: Feed | None = None
+    grate: Grate | None = None
 
     @model_validator(mode="after")
     def _check(self):
+        if self.pbm is not None and self.pbm.mode == "continuous" and (self.feed is None or self.grate is None):
+            raise ValueError("pbm.mode = 'continuous' needs a [feed] and a [grate] section")
+        if self.pbm is not None and self.grate is not None and self.grate.aperture >= self.pbm.top_size:
+            raise ValueError(f"grate.aperture = {self.grate.aperture:g} m is invalid: it must lie below pbm.top_size "
+                             f"({self.pbm.top_size:g} m)")
+        if self.pbm is not None and self.feed is not None and self.feed.sizes[0] > self.pbm.top_size * (1 + 1e-9):
+            raise ValueError(f"feed.sizes: the top size {self.feed.sizes[0]:g} m exceeds pbm.top_size "
+                             f"({self.pbm.top_size:g} m)")
         mill, liner, charge = self.mill, self.liner, self.charge
         names = set(self.materials)
         used = {liner.material}
@@ -526,6 +641,8 @@ def _set_dotted(data, model_type, name, value):
                 _put(node, part, value)
                 return
             node = node.setdefault(part, {} if sub is not list else [])
+            if sub is list:
+                item = _list_item_model(annotation)
             kind = sub if sub is not None else annotation
             if sub is None:
                 raise InputError(f"override {name!r}: {where}.{part} is a value, not a section")
@@ -539,13 +656,30 @@ def _set_dotted(data, model_type, name, value):
                 raise InputError(f"override {name!r}: {part!r} is not a contact pair index; valid: 0 to "
                                  f"{len(node) - 1}")
             node = node[int(part)]
-            kind = ContactPair
+            kind = item
             if last:
-                raise InputError(f"override {name!r}: name a field of the contact pair, e.g. {name}.friction")
+                raise InputError(f"override {name!r}: name a field of the list entry, e.g. {name}."
+                                 f"{next(iter(item.model_fields))}")
+
+
+def _list_item_model(annotation):
+    annotation = _without_none(annotation)
+    return next(a for a in annotation.__args__ if isinstance(a, type) and issubclass(a, BaseModel))
+
+
+def _without_none(annotation):
+    """``X`` of an optional field ``X | None``; the annotation itself otherwise."""
+    args = getattr(annotation, "__args__", None)
+    if args and type(None) in args and getattr(annotation, "__origin__", None) is None:
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) == 1:
+            return rest[0]
+    return annotation
 
 
 def _model_in(annotation):
     """What a field holds, for walking dotted names: a section model, dict (materials), list (contacts) or None."""
+    annotation = _without_none(annotation)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return annotation
     origin = getattr(annotation, "__origin__", None)

@@ -5,13 +5,18 @@
 - the rate matrices: :func:`build_operators`, :class:`OreBreakage`;
 - discharge: :func:`grate_classification`, :class:`GrateDischarge`, :func:`fit_grate_discharge`,
   :func:`whiten_steady_state`;
-- the model: :class:`Feed`, :class:`PopulationBalance`, :class:`PbmTrajectory`.
+- the model: :class:`Feed`, :class:`PopulationBalance`, :class:`PbmTrajectory`;
+- from a DEM run: :func:`environment_from_spectra`, :class:`BedCapture`; a case's [pbm] section:
+  :func:`pbm_from_case`, :func:`run_pbm` -> :class:`PbmResult` (``to_folder``).
 """
 
 from millsim.pbm.discharge import GrateDischarge, fit_grate_discharge, grate_classification, whiten_steady_state
+from millsim.pbm.from_spectra import BedCapture, environment_from_spectra
 from millsim.pbm.grid import PbmGrid, sqrt2_size_edges_mm
 from millsim.pbm.model import Feed, PbmTrajectory, PopulationBalance
 from millsim.pbm.operators import OreBreakage, Operators, build_operators
+from millsim.pbm.result import PbmResult
 from millsim.pbm.stressing import Environment, Stressing, SurfaceBreakage
+from millsim.pbm.mill import pbm_from_case, run_pbm  # noqa: E402  (builds on all of the above)
 
 __all__ = [name for name in dir() if not name.startswith("_")]

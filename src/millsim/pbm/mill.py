@@ -1,0 +1,143 @@
+"""The population balance of a case: its [pbm], [feed] and [grate] sections on a DEM run's spectra.
+
+``pbm_from_case(case, spectra)`` builds the :class:`PopulationBalance`; ``run_pbm(case, spectra,
+net_power_w)`` solves it over ``pbm.duration`` and returns a :class:`PbmResult`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from millsim._validation import InputError
+from millsim.breakage.ores import load_ore
+from millsim.pbm.discharge import GrateDischarge
+from millsim.pbm.from_spectra import BedCapture, environment_from_spectra
+from millsim.pbm.grid import PbmGrid, sqrt2_size_edges_mm
+from millsim.pbm.model import Feed, PopulationBalance
+from millsim.pbm.operators import OreBreakage, build_operators
+from millsim.pbm.result import PbmResult
+
+
+def grid_from_case(case):
+    p = case.pbm
+    edges = sqrt2_size_edges_mm(p.top_size * 1e3, p.bottom_size * 1e3)
+    dem_cut = 0.0
+    if case.charge.ore_filling > 0 and case.grate is not None:
+        dem_cut = case.grate.aperture * 1e3  # rocks above the grate are bodies in the DEM
+    ratios = np.geomspace(0.02, 10.0, p.energy_classes - 1)
+    return PbmGrid(tuple(edges), tuple(c.name for c in p.components), tuple(ratios), dem_cut)
+
+
+def ores_from_case(case):
+    out = []
+    for c in case.pbm.components:
+        try:
+            out.append(OreBreakage.from_ore(load_ore(c.ore)))
+        except InputError as err:
+            raise InputError(f"pbm.components ({c.name}): {err}") from None
+    return out
+
+
+def size_fractions_from_passing(grid, sizes_mm, passing_percent):
+    """Mass fractions on the grid's classes from a cumulative % passing curve (log-linear between sieves)."""
+    s = np.asarray(sizes_mm, float)
+    p = np.asarray(passing_percent, float) / 100.0
+    edges = np.asarray(grid.size_edges_mm)
+    with np.errstate(divide="ignore"):
+        log_e = np.log(np.where(edges > 0, edges, 1e-300))
+    order = np.argsort(s)
+    cum = np.interp(log_e, np.log(s[order]), p[order], left=p[order][0], right=1.0)
+    cum[0] = 1.0
+    cum[-1] = 0.0
+    frac = -np.diff(cum)
+    if frac.sum() <= 0:
+        raise InputError("the size distribution puts no mass in the size classes")
+    return frac / frac.sum()
+
+
+def batch_charge_mass_kg(case):
+    """Ore in a batch mill: pbm.powder_filling of the ball bed's voids, the ore bed at the case's porosity."""
+    m = case.mill
+    eps = case.charge.porosity
+    volume = math.pi * m.diameter**2 / 4.0 * m.length
+    density = sum(c.density * c.share for c in case.pbm.components)
+    return case.pbm.powder_filling * case.charge.ball_filling * volume * eps * (1.0 - eps) * density
+
+
+def _mean_ball_diameter_m(case):
+    """Mass-weighted mean ball diameter of the case's charge (m); None without balls."""
+    ch = case.charge
+    if ch.ball_filling <= 0:
+        return None
+    sizes = np.asarray(ch.ball_sizes, float)
+    if ch.ball_charge != "sizes" or ch.ball_mass_fractions is None:
+        return float(sizes.mean())
+    w = np.asarray(ch.ball_mass_fractions, float)
+    return float((w * sizes).sum() / w.sum())
+
+
+def pbm_from_case(case, spectra):
+    """The :class:`PopulationBalance` of ``case`` (with a [pbm] section) on the spectra Dataset of its DEM run."""
+    if case.pbm is None:
+        raise InputError("the case has no [pbm] section: add one (mode, components, top_size, ...) to run the "
+                         "population balance")
+    p = case.pbm
+    grid = grid_from_case(case)
+    length = case.simulated_length()
+    if spectra.attrs.get("case") not in (None, "", case.name):
+        raise InputError(f"the spectra come from case {spectra.attrs.get('case')!r}, not {case.name!r}: run the "
+                         "population balance on the spectra of its own DEM run")
+    capture = BedCapture(p.capture_porosity, p.capture_layers, p.bed_energy_share, p.unsuccessful_share)
+    env = environment_from_spectra(spectra, grid, [c.density for c in p.components], capture,
+                                   length_scale=case.mill.length / length, abrasion_rate_kg_per_j=p.abrasion_rate,
+                                   measure=p.energy_measure, ball_diameter_m=_mean_ball_diameter_m(case))
+    ops = build_operators(grid, ores_from_case(case), env)
+    feed = discharge = None
+    if p.mode == "continuous":
+        fr = size_fractions_from_passing(grid, np.asarray(case.feed.sizes) * 1e3, case.feed.passing)
+        feed = Feed(case.feed.rate, tuple(c.share for c in p.components), np.tile(fr, (grid.n_components, 1)))
+        g = case.grate
+        discharge = GrateDischarge(g.max_discharge_rate, g.fine_size * 1e3, g.aperture * 1e3,
+                                   None if g.pebble_port_size is None else g.pebble_port_size * 1e3,
+                                   g.pebble_port_share)
+    return PopulationBalance(ops, feed, discharge)
+
+
+def initial_holdup(case, pb):
+    """Batch: the ore charge (pbm.initial_sizes, equal mass per class); continuous: the mill full of feed at
+    the batch charge's mass, as a first guess the dynamics forget."""
+    grid = pb.grid
+    p = case.pbm
+    mass = batch_charge_mass_kg(case)
+    if p.mode == "continuous":
+        fr = pb.feed.size_fractions[0]
+    else:
+        fr = np.zeros(grid.n_sizes)
+        if p.initial_sizes is None:
+            fr[0] = 1.0
+        else:
+            big, small = (x * 1e3 for x in p.initial_sizes)
+            inside = (grid.upper_mm <= big * (1 + 1e-9)) & (grid.lower_mm >= small * (1 - 1e-9))
+            if not np.any(inside):
+                inside = grid.size_index(np.array([big])) == np.arange(grid.n_sizes)
+            fr[inside] = 1.0 / inside.sum()
+    return pb.initial_state(size_fractions=fr, mass_kg=mass, component_shares=[c.share for c in p.components])
+
+
+def run_pbm(case, spectra, net_power_w=None, observer=None):
+    """Solve the population balance of ``case`` on ``spectra`` over pbm.duration; a :class:`PbmResult`."""
+    pb = pbm_from_case(case, spectra)
+    p = case.pbm
+    w0 = initial_holdup(case, pb)
+    times = np.linspace(0.0, p.duration, p.outputs)
+    if observer is not None:
+        observer.message("info", f"population balance: {pb.grid.n_sizes} sizes x {pb.grid.n_energy} fracture-energy classes "
+                         f"x {pb.grid.n_components} component(s), {p.mode}, {p.duration:g} s")
+    traj = pb.integrate(w0, p.duration, times)
+    steady = None
+    if p.mode == "continuous":
+        steady = pb.steady_state(w_bed_guess_kg=pb.bed_mass(traj.holdup_kg[-1].ravel()))
+    return PbmResult.from_trajectory(case, pb, traj, net_power_w=net_power_w, steady=steady,
+                                     source=dict(spectra.attrs))

@@ -1,0 +1,83 @@
+"""The figures of a population balance: size distributions over time, breakage rates, convergence, discharge."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _passing(mass):
+    """Cumulative % passing each class's upper edge, (..., N)."""
+    m = np.asarray(mass, float)
+    total = m.sum(axis=-1, keepdims=True)
+    return 100.0 * np.cumsum(m[..., ::-1], axis=-1)[..., ::-1] / np.where(total > 0, total, 1.0)
+
+
+def plot_pbm(result, folder):
+    """pbm_size_distributions.png, pbm_breakage_rates.png, pbm_convergence.png and (continuous)
+    pbm_discharge_energy.png of a :class:`~millsim.pbm.PbmResult`, into ``folder``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    t = result.trajectory
+    g = t.grid
+    up = g.upper_mm
+    sizes = t.holdup_kg.sum(axis=(1, 3))  # (T, N)
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    picks = np.unique(np.linspace(0, t.times_s.size - 1, min(8, t.times_s.size)).astype(int))
+    cmap = plt.get_cmap("viridis")
+    for k, idx in enumerate(picks):
+        ax.semilogx(up, _passing(sizes[idx]), color=cmap(k / max(len(picks) - 1, 1)),
+                    label=f"hold-up, {t.times_s[idx] / 60:.3g} min")
+    if result.summary["mode"] == "continuous" and t.times_s.size > 1:
+        prod = (t.product_kg[-1] - t.product_kg[-2]).sum(axis=0)
+        ax.semilogx(up, _passing(prod), "k--", label="product (last interval)")
+    ax.set(xlabel="size (mm)", ylabel="cumulative passing (%)", ylim=(0, 101),
+           title=f"{result.summary['case']}: size distributions")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(folder / "pbm_size_distributions.png", dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    x = g.representative_size_mm[:-1]
+    total = np.zeros(x.size)
+    for name, style in (("body", "o-"), ("bed", "s-"), ("surface", "^-")):
+        r = np.nan_to_num(result.apparent_rates[name][:, :-1].mean(axis=0)) * 60.0
+        total += r
+        if np.any(r > 0):
+            label = {"body": "body breakage (DEM-size rocks)", "bed": "body breakage (captured beds)",
+                     "surface": "surface breakage"}[name]
+            ax.loglog(x, np.where(r > 0, r, np.nan), style, ms=3, label=label)
+    ax.loglog(x, np.where(total > 0, total, np.nan), "k-", lw=1.5, label="apparent breakage rate")
+    ax.set(xlabel="size (mm)", ylabel="breakage rate (1/min)", title="apparent breakage rates at the end")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(folder / "pbm_breakage_rates.png", dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, 1, figsize=(6, 5), sharex=True, constrained_layout=True)
+    axes[0].plot(t.times_s / 60, t.holdup_kg.sum(axis=(1, 2, 3)))
+    axes[0].set(ylabel="hold-up (kg)", title="convergence")
+    axes[1].plot(t.times_s / 60, result.summary["p80_mm_by_time"])
+    axes[1].set(xlabel="time (min)", ylabel="hold-up P80 (mm)")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.savefig(folder / "pbm_convergence.png", dpi=120)
+    plt.close(fig)
+
+    if result.summary["mode"] == "continuous" and t.times_s.size > 1:
+        fig, ax = plt.subplots(figsize=(6, 3.5), constrained_layout=True)
+        disc = t.product_energy_kg[-1] - t.product_energy_kg[-2]
+        for c, name in enumerate(g.components):
+            share = disc[c] / disc[c].sum() if disc[c].sum() > 0 else disc[c]
+            ax.step(np.arange(g.n_energy), 100 * share, where="mid", label=name)
+        ax.set(xlabel="fracture-energy class (weakest first, relative to E50 of the size)",
+               ylabel="share of the discharge (%)", title="fracture-energy distribution of the discharge")
+        ax.legend()
+        fig.savefig(folder / "pbm_discharge_energy.png", dpi=120)
+        plt.close(fig)

@@ -1,0 +1,94 @@
+"""The population balance of a case on its own DEM spectra: the Python call, `millsim pbm`, bad input."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from millsim._validation import InputError
+from millsim.case import default_grinding_case_text, load_case
+from millsim.cli import app
+from millsim.pbm import BedCapture, PbmGrid, environment_from_spectra, run_pbm, sqrt2_size_edges_mm
+from millsim.run import run_case
+
+QUICK = {"run.simulated": "0.4 s", "run.warmup": "0.1 s", "run.vtk_every": "0 s", "run.settle": "0.2 s",
+         "pbm.duration": "4 min", "pbm.outputs": 5}
+
+
+@pytest.fixture(scope="module")
+def grinding(tmp_path_factory):
+    case = load_case(default_grinding_case_text()).with_overrides(QUICK)
+    out = tmp_path_factory.mktemp("grinding")
+    result = run_case(case, output=out)
+    return case, result, out
+
+
+def test_batch_grinding_conserves_mass_and_gets_finer(grinding):
+    case, run, _ = grinding
+    result = run_pbm(case, run.spectra, net_power_w=run.summary.net_power_kw * 1e3)
+    s = result.summary
+    assert s["mass_balance_relative_error"] < 1e-10
+    sizes = result.trajectory.holdup_kg.sum(axis=(1, 3))
+    passing = np.cumsum(sizes[:, ::-1], axis=1)[:, ::-1] / sizes.sum(axis=1, keepdims=True)
+    assert np.all(np.diff(passing[:, 1:], axis=0) > 0)  # finer at every sieve, at every step in time
+    assert np.all(np.diff(s["p80_mm_by_time"]) < 0)
+    # the charge: the ball bed's voids (40 % of 30 % of the mill) filled by an ore bed of 40 % porosity
+    charge_kg = 0.3 * (math.pi * 0.15**2 * 0.3) * 0.4 * 0.6 * 2700.0
+    assert s["holdup_kg"] == pytest.approx(charge_kg, rel=1e-10)  # a batch keeps its charge
+    assert s["specific_energy_kwh_per_t"] == pytest.approx(run.summary.net_power_kw * 240.0 / 3600.0 / (charge_kg / 1e3),
+                                                           rel=1e-12)
+
+
+def test_millsim_pbm_on_a_results_folder_gives_the_python_numbers(grinding):
+    case, run, out = grinding
+    res = CliRunner().invoke(app, ["pbm", str(out)])
+    assert res.exit_code == 0, res.output
+    written = json.loads((out / "pbm_summary.json").read_text())
+    expected = run_pbm(case, run.spectra, net_power_w=run.summary.net_power_kw * 1e3).summary
+    assert written["p80_mm_by_time"] == expected["p80_mm_by_time"]
+    assert written["mass_balance_relative_error"] < 1e-10
+    for name in ("pbm.nc", "pbm_size_distributions.png", "pbm_breakage_rates.png", "pbm_convergence.png"):
+        assert (out / name).is_file()
+
+
+def test_bed_capture_is_the_monolayer_disc_and_scales_with_frequency(grinding):
+    _, run, _ = grinding
+    capture = BedCapture(porosity=0.4, layers=1.0)
+    # two 10 mm balls: R* = 2.5 mm; 2 mm particles: 2 pi R* x^2 rho (1 - eps)
+    assert capture.captured_mass_kg(2e-3, 2.5e-3, 2700.0) == pytest.approx(
+        2 * math.pi * 2.5e-3 * 4e-6 * 2700.0 * 0.6, rel=1e-14)
+    grid = PbmGrid(tuple(sqrt2_size_edges_mm(4.0, 0.1)))
+    one = environment_from_spectra(run.spectra, grid, [2700.0], capture, length_scale=1.0, ball_diameter_m=0.01)
+    six = environment_from_spectra(run.spectra, grid, [2700.0], capture, length_scale=6.0, ball_diameter_m=0.01)
+    for a, b in zip(one.stressing, six.stressing):
+        np.testing.assert_allclose(b.rate, 6.0 * a.rate, rtol=1e-14)
+        np.testing.assert_array_equal(b.specific_energy_j_per_kg, a.specific_energy_j_per_kg)
+    bb = one.stressing[0]
+    assert bb.name == "ball-ball bed"
+    freq = float(run.spectra["collision_frequency"].sel(contact_class="ball-ball"))
+    x = grid.representative_size_mm[0] * 1e-3
+    # every ball-ball collision (none unsuccessful without rocks) captures m_c of the top class
+    assert bb.rate[0, 0].sum() == pytest.approx(freq * capture.captured_mass_kg(x, 2.5e-3, 2700.0), rel=1e-9)
+
+
+def test_bad_pbm_input_names_the_field(grinding):
+    case, run, _ = grinding
+    text = default_grinding_case_text()
+    with pytest.raises(InputError, match="pbm.bottom_size"):
+        load_case(text.replace('bottom_size = "0.038 mm"', 'bottom_size = "8 mm"'))
+    with pytest.raises(InputError, match=r"needs a \[feed\] and a \[grate\]"):
+        load_case(text.replace('mode = "batch"', 'mode = "continuous"'))
+    grate = '\n[grate]\naperture = "6 mm"\nfine_size = "0.5 mm"\nmax_discharge_rate = "0.01 1/s"\n'
+    with pytest.raises(InputError, match="grate.aperture"):
+        load_case(text + grate)
+    feed = '\n[feed]\nrate = "0.1 t/h"\nsizes = ["4 mm", "2 mm"]\npassing = [90.0, 10.0]\n'
+    with pytest.raises(InputError, match="100 %"):
+        load_case(text + feed)
+    with pytest.raises(InputError, match="not in the library"):
+        run_pbm(case.with_overrides({"pbm.components.0.ore": "unobtainium"}), run.spectra)
+    other = run.spectra.copy()
+    other.attrs["case"] = "another mill"
+    with pytest.raises(InputError, match="another mill"):
+        run_pbm(case, other)
