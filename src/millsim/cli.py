@@ -314,6 +314,25 @@ def _print_pbm(result, output):
     console.print(table)
 
 
+def _run_cycle(case, output, observer, cycle=None):
+    from millsim._validation import InputError
+    from millsim.dem.simulation import SimulationUnstable
+    from millsim.pbm.cycle import GrindingCycle
+
+    try:
+        cycle = cycle or GrindingCycle(case, output)
+        console.print(f"[bold]millsim {millsim.__version__}[/]: {case.name}: the DEM <-> population balance cycle "
+                      f"(stretches of {cycle.stretch_s:g} s, tolerance {cycle.tolerance:.0%}, at most "
+                      f"{cycle.max_dem_runs} DEM runs)")
+        result = cycle.run(observer)
+    except InputError as err:
+        raise typer.BadParameter(str(err)) from None
+    except SimulationUnstable as err:
+        console.print(f"[bold red]stopped[/]: {err}\nGo on after a fix with: millsim simulate --resume {output}")
+        raise typer.Exit(code=2) from None
+    _print_pbm(result, output)
+
+
 @app.command()
 def pbm(
     results: Path = typer.Argument(..., help="results folder of a `millsim run` (case.toml, spectra.nc, summary.json)"),
@@ -344,12 +363,26 @@ def simulate(
                                                 "ball-mill grinding case"),
     output: Path = typer.Option(Path("millsim-simulate"), "--output", "-o", help="results folder"),
     show_default: bool = typer.Option(False, "--show-default", help="print the embedded case and stop"),
+    resume: Path = typer.Option(None, "--resume", help="go on with the DEM <-> MPBM cycle checkpointed in this "
+                                                        "folder (cycle.pkl)"),
 ):
     """Grinding prediction: the DEM of the case, its spectra, then the population balance.
 
     A ball mill (balls only in the DEM, the ore sub-DEM) needs one DEM run: its spectra do not depend
-    on the ore hold-up (Tavares & Carvalho 2009). Prints the product size distribution against time.
+    on the ore hold-up (Tavares & Carvalho 2009). A mill with DEM-size rocks (charge.ore_filling > 0)
+    runs the DEM <-> MPBM cycle: the DEM charge is rebuilt from the hold-up whenever it has moved, to
+    steady state. Prints the size distribution against time and a summary.
     """
+    if resume is not None:
+        from millsim._validation import InputError
+        from millsim.pbm.cycle import GrindingCycle
+
+        try:
+            cycle = GrindingCycle.resume(resume)
+        except InputError as err:
+            raise typer.BadParameter(str(err), param_hint="--resume") from None
+        _run_cycle(cycle.case, resume, _ConsoleObserver(), cycle)
+        return
     from millsim._validation import InputError
     from millsim.case import default_grinding_case_text, load_case
     from millsim.run import MillRun
@@ -364,11 +397,10 @@ def simulate(
     if case.pbm is None:
         raise typer.BadParameter("the case has no [pbm] section (see millsim simulate --show-default)",
                                  param_hint="CASE_FILE")
-    if case.charge.ore_filling > 0:
-        raise typer.BadParameter("the case has DEM-size rocks (charge.ore_filling > 0): their DEM <-> population "
-                                 "balance cycle is not built yet; run `millsim run CASE` and then `millsim pbm DIR` "
-                                 "for one DEM stage", param_hint="CASE_FILE")
     observer = _ConsoleObserver()
+    if case.charge.ore_filling > 0:
+        _run_cycle(case, output, observer)
+        return
     try:
         mill_run = MillRun(case, output, observer=observer,
                            case_file=str(case_file) if case_file is not None else "(embedded grinding case)")

@@ -22,6 +22,11 @@ Two routes (Tavares & Carvalho 2009; Carvalho & Tavares 2013; seed 000 section 2
   ``unsuccessful_share`` of the collisions catches nothing (seed 003; the spectra module measures it
   when rocks are in the DEM). Collision frequencies are of the simulated slice; they are scaled to the
   whole mill by ``length_scale`` so that they meet the whole mill's hold-up W.
+
+A collision of a DEM-size rock stresses the rock (its share of the energy, from the per-body spectra) and
+also a captured bed (``bed_energy_share`` of the collision's energy): with both at full share the energy
+of such a collision is counted twice. How a collision's energy divides between a rock and a bed beside
+it is not settled in the sources here; lower ``bed_energy_share`` for a SAG mill to bound it.
 """
 
 from __future__ import annotations
@@ -73,6 +78,9 @@ def _bin_energies(ds, contact, measure):
     freq = counts / sampled
     with np.errstate(invalid="ignore", divide="ignore"):
         energy = np.where(freq > 0, rate_w / np.where(freq > 0, freq, 1.0), 0.0)
+    # the underflow bin also holds collisions whose dissipation came out a hair below zero (contacts carried
+    # through a resize, round-off): they stress with no energy
+    energy = np.maximum(energy, 0.0)
     live = freq > 0  # collisions below the first energy edge stay: they stress without effect
     return freq[live], energy[live]
 
@@ -204,8 +212,30 @@ def _rock_bodies(ds, grid, dens, k_a, measure):
                     stressed[c, int(target[k])] += np.clip(per_bin[k, c], 0.0, None) * rock_mass[k, c]
         with np.errstate(invalid="ignore", divide="ignore"):
             rate = np.where(mass[..., None] > 0, stressed / np.where(mass > 0, mass, 1.0)[..., None], 0.0)
+        rate = _fill_empty_classes(rate, mass, grid.dem_size)
         if np.any(rate > 0):
             out.append(Stressing("body", rate, np.broadcast_to(e_bin, rate.shape).copy(), f"{contact} impact"))
     with np.errstate(invalid="ignore", divide="ignore"):
         surface = np.where(mass > 0, k_a * shear_w / np.where(mass > 0, mass, 1.0), 0.0)
+    surface = _fill_empty_classes(surface[..., None], mass, grid.dem_size)[..., 0]
     return out, (SurfaceBreakage(surface) if np.any(surface > 0) else None)
+
+
+def _fill_empty_classes(per_mass, mass, dem_size):
+    """Per-unit-mass rates for DEM-size classes the DEM charge left empty: those of the nearest class (by
+    index) that had rock, of the same component, else of the first component that had any.
+
+    The population balance can move mass into a class the DEM did not simulate; without this it would
+    neither break nor leave there. The nearest class's stressing per kilogram is the assumption.
+    """
+    out = per_mass.copy()
+    C, N = mass.shape
+    donor_c = next((c for c in range(C) if np.any(mass[c] > 0)), None)
+    if donor_c is None:
+        return out
+    for c in range(C):
+        src = c if np.any(mass[c] > 0) else donor_c
+        have = np.nonzero(mass[src] > 0)[0]
+        for i in np.nonzero(dem_size & (mass[c] <= 0))[0]:
+            out[c, i] = per_mass[src, have[np.argmin(np.abs(have - i))]]
+    return out

@@ -124,7 +124,8 @@ class PbmResult:
                                     dict(units="1/s", long_name="rate at which each size class's mass leaves to finer "
                                          "sizes, at the end")),
         ), coords=coords)
-        ds.attrs.update({k: v for k, v in self.summary.items() if isinstance(v, (str, int, float)) and v is not None})
+        ds.attrs.update({k: (int(v) if isinstance(v, bool) else v) for k, v in self.summary.items()
+                         if isinstance(v, (str, int, float)) and v is not None})  # netCDF has no booleans
         return ds
 
     def to_folder(self, folder, figures=True):

@@ -60,11 +60,19 @@ def plot_pbm(result, folder):
     fig.savefig(folder / "pbm_breakage_rates.png", dpi=120)
     plt.close(fig)
 
-    fig, axes = plt.subplots(2, 1, figsize=(6, 5), sharex=True, constrained_layout=True)
+    stages = result.summary.get("cycle") or []
+    fig, axes = plt.subplots(3 if stages else 2, 1, figsize=(6, 6.5 if stages else 5), sharex=True,
+                             constrained_layout=True)
     axes[0].plot(t.times_s / 60, t.holdup_kg.sum(axis=(1, 2, 3)))
     axes[0].set(ylabel="hold-up (kg)", title="convergence")
     axes[1].plot(t.times_s / 60, result.summary["p80_mm_by_time"])
-    axes[1].set(xlabel="time (min)", ylabel="hold-up P80 (mm)")
+    axes[1].set(ylabel="hold-up P80 (mm)")
+    if stages:
+        start = [st["mill_time_s"] / 60 for st in stages] + [t.times_s[-1] / 60]
+        power = [st["net_power_kw"] for st in stages]
+        axes[2].step(start, power + power[-1:], where="post")
+        axes[2].set(ylabel="DEM net power (kW)")
+    axes[-1].set(xlabel="time (min)")
     for a in axes:
         a.grid(True, alpha=0.3)
     fig.savefig(folder / "pbm_convergence.png", dpi=120)

@@ -1,0 +1,92 @@
+"""The pilot SAG mill of seed 000 through the DEM <-> MPBM cycle: apparent breakage rates against size.
+
+    python validation/pilot_sag_cycle.py [-o DIR] [--quick] [--max-dem-runs N]
+
+Seed 000 (Tavares & Carvalho, Figure 8 right) describes the shape: low rates for fines, a maximum near
+10-20 mm, a dip near 40 mm, rates rising again up to 150 mm, surface breakage dominating for the coarsest
+rocks. This script runs `examples/pilot_sag_seed000.toml` through the cycle and prints the rates by
+mechanism with each of those features checked; the results folder gets the usual population-balance
+files and the cycle's DEM runs. ``--quick`` shortens each DEM run (4 s recorded after a 3 s warm-up)
+so that the cycle fits an hour on 2 cores; the default keeps the case's 10 s.
+"""
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from millsim.case import load_case
+from millsim.pbm.cycle import GrindingCycle
+from millsim.run import PlainTextObserver
+
+HERE = Path(__file__).resolve().parent
+
+
+def shape_checks(sizes_mm, rates):
+    """The features of seed 000 Figure 8 (right) in the total apparent rate: (name, value, holds)."""
+    x = np.asarray(sizes_mm)
+    r = np.asarray(rates)
+    ok = np.isfinite(r) & (r > 0)
+
+    def peak(lo, hi):
+        sel = ok & (x >= lo) & (x <= hi)
+        return (float(x[sel][np.argmax(r[sel])]), float(r[sel].max())) if sel.any() else (math.nan, math.nan)
+
+    fines = float(np.nanmedian(r[ok & (x < 1.0)])) if np.any(ok & (x < 1.0)) else math.nan
+    x_mid, r_mid = peak(5.0, 30.0)
+    dip = ok & (x >= 30.0) & (x <= 60.0)
+    r_dip = float(r[dip].min()) if dip.any() else math.nan
+    top = ok & (x >= 100.0)
+    r_top = float(r[top].max()) if top.any() else math.nan
+    return [("fines (< 1 mm) below the 5-30 mm maximum", fines, fines < r_mid),
+            ("maximum between 5 and 30 mm at (mm)", x_mid, 5.0 <= x_mid <= 30.0),
+            ("dip between 30 and 60 mm below that maximum", r_dip, r_dip < r_mid),
+            ("rates rise again to the top size", r_top, r_top > r_dip)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("-o", "--output", type=Path, default=Path("pilot-sag-cycle"))
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--max-dem-runs", type=int, default=4)
+    args = ap.parse_args()
+    case = load_case(HERE.parent / "examples" / "pilot_sag_seed000.toml")
+    overrides = {"run.vtk_every": "0 s"}
+    if args.quick:
+        overrides.update({"run.simulated": "4 s", "run.warmup": "3 s"})
+    case = case.with_overrides(overrides)
+    t0 = time.perf_counter()
+    cycle = GrindingCycle(case, args.output, stretch_s=60.0, tolerance=0.05, max_dem_runs=args.max_dem_runs,
+                          record_s=2.0 if args.quick else None)
+    result = cycle.run(PlainTextObserver(every_s=120.0))
+    wall = time.perf_counter() - t0
+    grid = result.trajectory.grid
+    x = grid.representative_size_mm[:-1]
+    rates = {k: np.nan_to_num(v[0, :-1]) * 60.0 for k, v in result.apparent_rates.items()}
+    total = rates["body"] + rates["bed"] + rates["surface"]
+    print(f"{'size (mm)':>10} {'body':>10} {'bed':>10} {'surface':>10} {'total':>10}   (1/min)")
+    for k in range(x.size):
+        print(f"{x[k]:10.3g} {rates['body'][k]:10.3g} {rates['bed'][k]:10.3g} {rates['surface'][k]:10.3g} "
+              f"{total[k]:10.3g}")
+    checks = shape_checks(x, total)
+    for name, value, holds in checks:
+        print(f"{'holds' if holds else 'FAILS'}: {name}: {value:.3g}")
+    coarse = x >= 100.0
+    surface_dominates = bool(np.all(rates["surface"][coarse] > rates["body"][coarse]))
+    print(f"{'holds' if surface_dominates else 'FAILS'}: surface breakage dominates above 100 mm")
+    s = result.summary
+    print(f"DEM runs {s['dem_runs']}, steady state {s['steady_state_reached']}, throughput "
+          f"{s['throughput_t_per_h']:.3g} t/h, P80 {s['product_p80_mm']:.3g} mm, "
+          f"{s['specific_energy_kwh_per_t']:.3g} kWh/t, mass balance {s['mass_balance_relative_error']:.1e}; "
+          f"wall {wall / 60:.1f} min")
+    (args.output / "figure8_check.json").write_text(json.dumps(dict(
+        sizes_mm=x.tolist(), rates_per_min={k: v.tolist() for k, v in rates.items()},
+        checks=[dict(name=n, value=v, holds=bool(h)) for n, v, h in checks], surface_dominates_coarse=surface_dominates,
+        wall_s=wall, quick=args.quick), indent=2))
+
+
+if __name__ == "__main__":
+    main()
