@@ -6,8 +6,8 @@ Seed 000 (Tavares & Carvalho, Figure 8 right) describes the shape: low rates for
 10-20 mm, a dip near 40 mm, rates rising again up to 150 mm, surface breakage dominating for the coarsest
 rocks. This script runs `examples/pilot_sag_seed000.toml` through the cycle and prints the rates by
 mechanism with each of those features checked; the results folder gets the usual population-balance
-files and the cycle's DEM runs. ``--quick`` shortens each DEM run (4 s recorded after a 3 s warm-up)
-so that the cycle fits an hour on 2 cores; the default keeps the case's 10 s.
+files and the cycle's DEM runs. ``--quick`` shortens each DEM run (3 s, a revolution and a bit, recorded
+after a 3 s warm-up) so that the cycle fits an hour on 2 cores; the default keeps the case's 10 s.
 """
 
 import argparse
@@ -56,11 +56,11 @@ def main():
     case = load_case(HERE.parent / "examples" / "pilot_sag_seed000.toml")
     overrides = {"run.vtk_every": "0 s"}
     if args.quick:
-        overrides.update({"run.simulated": "4 s", "run.warmup": "3 s"})
+        overrides.update({"run.simulated": "6 s", "run.warmup": "3 s"})
     case = case.with_overrides(overrides)
     t0 = time.perf_counter()
     cycle = GrindingCycle(case, args.output, stretch_s=60.0, tolerance=0.05, max_dem_runs=args.max_dem_runs,
-                          record_s=2.0 if args.quick else None)
+                          record_s=3.0 if args.quick else None)
     result = cycle.run(PlainTextObserver(every_s=120.0))
     wall = time.perf_counter() - t0
     grid = result.trajectory.grid

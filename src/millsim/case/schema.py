@@ -390,8 +390,8 @@ class Pbm(_Section):
             raise ValueError(f"pbm.bottom_size = {self.bottom_size:g} m is invalid: it must lie in (0, top_size = "
                              f"{self.top_size:g} m)")
         if self.initial_sizes is not None:
-            big, small = (self.initial_sizes + [None])[:2]
-            if len(self.initial_sizes) != 2 or not (0 < small <= big <= self.top_size):
+            sizes = list(self.initial_sizes)
+            if len(sizes) != 2 or not (0 < sizes[1] <= sizes[0] <= self.top_size):
                 raise ValueError(f"pbm.initial_sizes = {self.initial_sizes!r} is invalid: give [largest, smallest] "
                                  f"with 0 < smallest <= largest <= top_size ({self.top_size:g} m)")
         shares = [c.share for c in self.components]

@@ -12,7 +12,9 @@ minutes): they are integrated by the BDF method of scipy with the analytic Jacob
 Jacobian has the same zero column sums as the equations, each Newton iterate keeps the total mass
 exactly (a linear invariant), so feed = hold-up change + product holds to round-off, whatever the
 step size. The steady state (dw/dt = 0) is solved directly: for a given W the equations are linear,
-w(W) = -(A(W) - diag(d))^-1 f, and W is the root of sum(w(W)[sub-DEM]) - W (secant iterations).
+w(W) = -(A(W) - diag(d))^-1 f, and W is the root of sum(w(W)[sub-DEM]) - W (bracketed, brentq). A
+captured bed has a fixed mass, so the beds break at most a fixed mass per second: a feed beyond it has no
+steady state (the mill fills up), and is refused with that message.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from millsim._validation import InputError, require_nonnegative
 from millsim.pbm.discharge import GrateDischarge
@@ -209,7 +212,7 @@ class PopulationBalance:
                              a[:, C * N: C * N + C * J].reshape(-1, C, J), a[:, C * N + C * J:].reshape(-1, C, N),
                              float(self.feed_rate.sum()) * np.asarray(t))
 
-    def steady_state(self, w_bed_guess_kg=None, tol=1e-12, max_iter=100):
+    def steady_state(self, w_bed_guess_kg=None, tol=1e-12, max_iter=60):
         """The steady hold-up (state vector, kg): dw/dt = 0 with the feed and discharge of this model."""
         if self.feed_rate.sum() <= 0:
             raise InputError("a steady state needs a feed: this is a batch mill (feed rate 0)")
@@ -231,19 +234,33 @@ class PopulationBalance:
 
         if not self.has_bed:
             return np.clip(solve(0.0), 0.0, None)
-        wb = float(w_bed_guess_kg) if w_bed_guess_kg else 1.0
-        w = solve(wb)
-        g0 = self.bed_mass(w) - wb
-        wb1 = max(self.bed_mass(w), 1e-30)
+
+        def excess(wb):
+            return self.bed_mass(solve(wb)) - wb
+
+        # bracket the root of W(w(W)) - W by doubling, then refine it (brentq); g > 0 at every W means the
+        # beds cannot break the feed at any hold-up: the mill fills up
+        wb = float(w_bed_guess_kg) if w_bed_guess_kg else max(float(self.feed_rate[self.bed_mask].sum()), 1e-12)
+        g = excess(wb)
+        lo = hi = wb
         for _ in range(max_iter):
-            w = solve(wb1)
-            g1 = self.bed_mass(w) - wb1
-            if abs(g1) <= tol * wb1:
-                return np.clip(w, 0.0, None)
-            step = g1 * (wb1 - wb) / (g1 - g0) if g1 != g0 else g1
-            wb, g0 = wb1, g1
-            wb1 = max(wb1 - step, 0.5 * wb1) if math.isfinite(step) else self.bed_mass(w)
-        raise RuntimeError(f"the steady state did not converge in {max_iter} iterations of the sub-DEM hold-up")
+            if g > 0:
+                lo, hi = hi, hi * 2.0
+                g_hi = excess(hi)
+                if g_hi <= 0:
+                    break
+                g = g_hi
+            else:
+                hi, lo = lo, lo / 2.0
+                g_lo = excess(lo)
+                if g_lo >= 0:
+                    break
+                g = g_lo
+        else:
+            raise InputError(f"no steady state: the sub-DEM hold-up grows without bound ({hi:.3g} kg and rising): "
+                             "the captured beds cannot break what is fed; lower the feed rate")
+        root = brentq(excess, lo, hi, xtol=1e-300, rtol=tol, maxiter=200)
+        return np.clip(solve(root), 0.0, None)
 
     # ------------------------------------------------------------------ reports
     def apparent_breakage_rates(self, w):
