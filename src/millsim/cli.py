@@ -244,21 +244,15 @@ def spectra(
 
 def _pbm_case(folder):
     """The case of a results folder, with the embedded batch [pbm] section when it has none."""
-    from millsim.case import default_grinding_case_text, load_case
+    from millsim.case import load_case
+    from millsim.pbm.mill import with_default_pbm
 
     case_file = folder / "case.toml"
     if not case_file.is_file():
         raise typer.BadParameter(f"{folder} is not a millsim results folder (no case.toml)", param_hint="DIR")
     case = load_case(case_file)
     if case.pbm is None:
-        import tomllib
-
-        extra = tomllib.loads(default_grinding_case_text())
-        data = tomllib.loads(case_file.read_text())
-        data["pbm"] = extra["pbm"]
-        import tomli_w
-
-        case = load_case(tomli_w.dumps(data))
+        case = with_default_pbm(case)
         console.print("the case has no \\[pbm] section: using the embedded batch grinding one "
                       "(millsim simulate --show-default shows it)")
     return case
@@ -267,7 +261,11 @@ def _pbm_case(folder):
 def _run_and_report_pbm(case, spectra_ds, net_power_w, output):
     from millsim.pbm import run_pbm
 
-    result = run_pbm(case, spectra_ds, net_power_w=net_power_w, observer=_ConsoleObserver())
+    try:
+        result = run_pbm(case, spectra_ds, net_power_w=net_power_w, observer=_ConsoleObserver())
+    except RuntimeError as err:  # the integrator or the steady state failed: say so, no traceback
+        console.print(f"[bold red]stopped[/]: {err}")
+        raise typer.Exit(code=2) from None
     result.to_folder(output)
     _print_pbm(result, output)
     return result
@@ -327,6 +325,9 @@ def _run_cycle(case, output, observer, cycle=None):
         result = cycle.run(observer)
     except InputError as err:
         raise typer.BadParameter(str(err)) from None
+    except RuntimeError as err:
+        console.print(f"[bold red]stopped[/]: {err}\nThe cycle so far is in {output / 'cycle.pkl'}.")
+        raise typer.Exit(code=2) from None
     except SimulationUnstable as err:
         console.print(f"[bold red]stopped[/]: {err}\nGo on after a fix with: millsim simulate --resume {output}")
         raise typer.Exit(code=2) from None

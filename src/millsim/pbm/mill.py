@@ -20,6 +20,19 @@ from millsim.pbm.operators import OreBreakage, build_operators
 from millsim.pbm.result import PbmResult
 
 
+def with_default_pbm(case):
+    """``case`` with the [pbm] section of the embedded batch grinding case (``millsim simulate``) added."""
+    import tomllib
+
+    from millsim.case import default_grinding_case_text, load_case
+
+    data = tomllib.loads(case.resolved_toml())
+    data["pbm"] = tomllib.loads(default_grinding_case_text())["pbm"]
+    import tomli_w
+
+    return load_case(tomli_w.dumps(data))
+
+
 def grid_from_case(case):
     p = case.pbm
     edges = sqrt2_size_edges_mm(p.top_size * 1e3, p.bottom_size * 1e3)
