@@ -145,3 +145,18 @@ def test_feed_and_grate_inputs_are_checked():
         PopulationBalance(ops).steady_state()
 
 
+
+
+def test_a_feed_beyond_what_the_beds_can_break_has_no_steady_state():
+    """A bed has a fixed mass, so beds break at most lambda m_c kg/s of what cannot leave: feed more, the mill fills."""
+    grid = _grid()
+    N = grid.n_sizes
+    lam_mc = np.full(N, 0.01)  # kg/s captured per class
+    lam_mc[-1] = 0.0
+    env = Environment((_everything_breaks(grid, "bed", lam_mc),))
+    ops = build_operators(grid, [SATURATED], env)
+    top = np.eye(1, N)  # all feed in the top class, far above the grate
+    grate = GrateDischarge(0.05, 0.1, 1.0)
+    assert PopulationBalance(ops, Feed(0.005, (1.0,), top), grate).steady_state().sum() > 0
+    with pytest.raises(InputError, match="grows without bound"):
+        PopulationBalance(ops, Feed(0.02, (1.0,), top), grate).steady_state()

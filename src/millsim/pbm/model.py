@@ -12,7 +12,7 @@ minutes): they are integrated by the BDF method of scipy with the analytic Jacob
 Jacobian has the same zero column sums as the equations, each Newton iterate keeps the total mass
 exactly (a linear invariant), so feed = hold-up change + product holds to round-off, whatever the
 step size. The steady state (dw/dt = 0) is solved directly: for a given W the equations are linear,
-w(W) = -(A(W) - diag(d))^-1 f, and W is the root of sum(w(W)[sub-DEM]) - W (bracketed, brentq). A
+w(W) = -(A(W) - diag(d))^-1 f, and W is the root of sum(w(W)[sub-DEM]) - W (safeguarded Newton). A
 captured bed has a fixed mass, so the beds break at most a fixed mass per second: a feed beyond it has no
 steady state (the mill fills up), and is refused with that message.
 """
@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from millsim._validation import InputError, require_nonnegative
 from millsim.pbm.discharge import GrateDischarge
@@ -235,32 +234,39 @@ class PopulationBalance:
         if not self.has_bed:
             return np.clip(solve(0.0), 0.0, None)
 
-        def excess(wb):
-            return self.bed_mass(solve(wb)) - wb
+        # W is the root of g(W) = W(w(W)) - W. Newton steps in ln W with the exact slope (A w = -f gives
+        # dw/dW = -(-A)^-1 A_bed w / W^2: one LU per step), kept inside the bracket found so far (a step that
+        # leaves it bisects it). g > 0 at every W means the beds cannot break the feed at any hold-up: the
+        # mill fills up.
+        from scipy.linalg import lu_factor, lu_solve
 
-        # bracket the root of W(w(W)) - W by doubling, then refine it (brentq); g > 0 at every W means the
-        # beds cannot break the feed at any hold-up: the mill fills up
-        wb = float(w_bed_guess_kg) if w_bed_guess_kg else max(float(self.feed_rate[self.bed_mask].sum()), 1e-12)
-        g = excess(wb)
-        lo = hi = wb
+        x = float(w_bed_guess_kg) if w_bed_guess_kg and w_bed_guess_kg > 0 else 1.0
+        lo, hi = 0.0, math.inf  # g(lo) > 0 > g(hi)
         for _ in range(max_iter):
+            lu = lu_factor(-self.rate_matrix(x), check_finite=False)
+            w = lu_solve(lu, self.feed_rate, check_finite=False)
+            g = self.bed_mass(w) - x
+            if abs(g) <= tol * x:
+                return np.clip(w, 0.0, None)
             if g > 0:
-                lo, hi = hi, hi * 2.0
-                g_hi = excess(hi)
-                if g_hi <= 0:
-                    break
-                g = g_hi
+                lo = max(lo, x)
             else:
-                hi, lo = lo, lo / 2.0
-                g_lo = excess(lo)
-                if g_lo >= 0:
-                    break
-                g = g_lo
-        else:
-            raise InputError(f"no steady state: the sub-DEM hold-up grows without bound ({hi:.3g} kg and rising): "
-                             "the captured beds cannot break what is fed; lower the feed rate")
-        root = brentq(excess, lo, hi, xtol=1e-300, rtol=tol, maxiter=200)
-        return np.clip(solve(root), 0.0, None)
+                hi = min(hi, x)
+            if hi < math.inf and lo > 0 and hi / lo - 1.0 <= tol:
+                return np.clip(w, 0.0, None)
+            dw = lu_solve(lu, -(self.operators.bed @ w) / x**2, check_finite=False)
+            slope = x * (float(dw[self.bed_mask].sum()) - 1.0)  # dg / d ln W
+            step = -g / slope if slope != 0 else math.copysign(math.log(10.0), g)
+            x_new = x * math.exp(max(min(step, math.log(10.0)), -math.log(10.0))) if math.isfinite(step) else 10 * x
+            if not lo < x_new < hi:
+                x_new = math.sqrt(lo * hi) if (lo > 0 and hi < math.inf) else (10.0 * x if g > 0 else 0.1 * x)
+            if hi == math.inf and x_new > 1e15:
+                break
+            x = x_new
+        if hi == math.inf:
+            raise InputError(f"no steady state: the sub-DEM hold-up grows without bound ({x:.3g} kg and rising): the "
+                             "captured beds cannot break what is fed; lower the feed rate")
+        raise RuntimeError(f"the steady state did not converge in {max_iter} steps of the sub-DEM hold-up")
 
     # ------------------------------------------------------------------ reports
     def apparent_breakage_rates(self, w):
