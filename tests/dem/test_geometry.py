@@ -212,7 +212,7 @@ def test_flat_and_concave_mesh_edges_are_inactive_convex_ones_active():
 def test_sphere_on_a_faceted_shell_seam_feels_one_radial_contact(z):
     # a sphere pressed on the shell near a chord kink, on or beside the seam between two z segments:
     # the force is the nearest chord's normal force alone, with no axial part (flat and concave edges
-    # would otherwise add contacts of their own: session 2 found they broke case M)
+    # would otherwise add contacts of their own, which give the charge of a drum slice spurious axial forces)
     from millsim.dem.contact_laws import effective_youngs_modulus
 
     sim = make_sim(steel(e=0.5, mu=0.0), "hertz", time_step=1e-7, periodic_z=(0.0, 0.2))

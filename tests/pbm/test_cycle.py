@@ -127,8 +127,16 @@ def test_a_finished_cycle_resumes_without_rerunning(cycle):
     np.testing.assert_array_equal(again.run().trajectory.holdup_kg, result.trajectory.holdup_kg)
 
 
-def test_the_cycle_refuses_a_ball_mill_and_a_missing_checkpoint(tmp_path):
+def test_the_cycle_refuses_a_ball_mill_bad_settings_and_a_missing_checkpoint(tmp_path):
     with pytest.raises(InputError, match="DEM-size"):
         GrindingCycle(load_case(default_grinding_case_text()))
     with pytest.raises(InputError, match="cycle.pkl"):
         GrindingCycle.resume(tmp_path)
+    sag = load_case(SMALL_SAG)
+    for field, value, message in (("stretch_s", 0.0, "stretch_s"), ("tolerance", -0.1, "tolerance"),
+                                  ("max_dem_runs", 0, "max_dem_runs"), ("record_s", -1.0, "record_s"),
+                                  ("hold_s", float("nan"), "hold_s")):
+        with pytest.raises(InputError, match=message):
+            GrindingCycle(sag, **{field: value})
+    with pytest.raises(InputError, match="feed.sizes"):
+        load_case(SMALL_SAG.replace('"8 mm", "1 mm"]', '"8 mm", "-1 mm"]'))

@@ -413,7 +413,7 @@ class Feed(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        self._require("feed", positive=("rate",))
+        self._require("feed", positive=("rate", "sizes"))
         if len(self.sizes) != len(self.passing) or len(self.sizes) < 2:
             raise ValueError(f"feed: sizes ({len(self.sizes)}) and passing ({len(self.passing)}) must have the same "
                              "length, at least 2")
@@ -437,7 +437,8 @@ class Grate(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        self._require("grate", positive=("aperture", "fine_size"), nonnegative=("max_discharge_rate",))
+        self._require("grate", positive=("aperture", "fine_size", "pebble_port_size"),
+                      nonnegative=("max_discharge_rate",))
         if not self.fine_size < self.aperture:
             raise ValueError(f"grate.fine_size = {self.fine_size:g} m is invalid: it must be below the aperture "
                              f"({self.aperture:g} m)")

@@ -191,8 +191,17 @@ class GrindingCycle:
             raise InputError("the DEM <-> MPBM cycle needs a continuous [pbm] with [feed] and [grate] and DEM-size "
                              "rocks (charge.ore_filling > 0); a ball mill needs one DEM run: millsim simulate")
         for name in ("stretch_s", "tolerance"):
-            if not getattr(self, name) > 0:
-                raise InputError(f"{name} = {getattr(self, name)!r} is invalid: it must be > 0")
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"{name} = {value!r} is invalid: it must be a finite number > 0")
+        for name in ("max_dem_runs", "max_stretches"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise InputError(f"{name} = {value!r} is invalid: it must be a whole number >= 1")
+        if self.record_s is not None and not (math.isfinite(self.record_s) and self.record_s > 0):
+            raise InputError(f"record_s = {self.record_s!r} is invalid: it must be > 0 s (None: run.simulated)")
+        if self.hold_s is not None and not (math.isfinite(self.hold_s) and self.hold_s >= 0):
+            raise InputError(f"hold_s = {self.hold_s!r} is invalid: it must be >= 0 s (None: a quarter of record_s)")
         if self.output is not None:
             self.output = Path(self.output)
         self.length_scale = c.mill.length / c.simulated_length()
