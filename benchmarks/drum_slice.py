@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from millsim.bodies import BALL, ROCK
 from millsim.dem import ContactModel, Materials, Simulation
 from millsim.geometry import lifter_liner_mesh
 from millsim.mill import DrumSlice
@@ -114,20 +115,11 @@ def build(case, scale=1):
     sim.add_wall(liner)
     if case == "SAG":
         pos, diam, n_balls = sag_charge(length)
-        sim.add_particles(pos[:n_balls], diam[:n_balls] / 2, "steel", kind="ball")
-        sim.add_particles(pos[n_balls:], diam[n_balls:] / 2, "rock", kind="rock")
+        sim.add_particles(pos[:n_balls], diam[:n_balls] / 2, "steel", particle_type=BALL)
+        sim.add_particles(pos[n_balls:], diam[n_balls:] / 2, "rock", particle_type=ROCK)
     else:
         sim.add_particles(lattice_charge(case, spec["d"], length), spec["d"] / 2, "steel")
     return sim, omega, length
-
-
-def max_overlap(sim):
-    """Largest pair overlap now, as a fraction of the smaller radius."""
-    from millsim.dem.kernels import max_overlap_ratio
-
-    zlo, zhi = sim.periodic_z
-    return float(max_overlap_ratio(sim.state.position, sim.state.radius, sim._pair_start, sim._pair_j, True,
-                                   zhi - zlo))
 
 
 def peak_rss_mb():
@@ -153,9 +145,9 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
     return dict(code="millsim", case=case, **OPTIONS, n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
                 particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
                 bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
-                threads=sim._n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
+                threads=sim.n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
                 wall_contacts_dropped=sim.wall_contact_overflow, pair_contacts_dropped=sim.pair_contacts_dropped, event_full_scans=sim.event_full_scans,
-                wall_contacts_lost=sim.wall_contacts_lost, skin_m=sim.skin, max_overlap_fraction=max_overlap(sim),
+                wall_contacts_lost=sim.wall_contacts_lost, skin_m=sim.skin, max_overlap_fraction=sim.max_overlap(),
                 setup_s=build_s)
 
 

@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from millsim.dem import ContactModel, Materials, Simulation

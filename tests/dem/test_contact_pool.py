@@ -62,8 +62,9 @@ def test_only_particles_near_a_wall_hold_wall_slots_and_none_is_lost():
     n = len(sim.state)
     assert sim.n_rebuilds > 10
     assert sim.wall_contacts_lost == 0 and sim.wall_contact_overflow == 0 and sim.pair_contacts_dropped == 0
-    near = sim._wall_near.size
-    rho = np.hypot(sim._pos_ref[:, 0], sim._pos_ref[:, 1])  # positions at the last rebuild
+    near = sim.near_wall_count()
+    ref = sim._pairs.reference_position  # positions at the last rebuild
+    rho = np.hypot(ref[:, 0], ref[:, 1])
     # exactly the particles that were within r + skin of the shell are listed
     assert near == np.count_nonzero(0.1 - rho < R + sim.skin + 1e-12) and near < 0.6 * n
 

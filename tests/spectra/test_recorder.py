@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from millsim._validation import InputError
+from millsim.bodies import BALL, ROCK
 from millsim.dem import Materials, Simulation
 from millsim.mill import DrumSlice
 from millsim.spectra import SpectraRecorder, spectra_from_store
@@ -143,8 +144,8 @@ def ball_and_rock_mill():
     sim = Simulation(mats, ContactModel("hertz", rolling="epsd2"), gravity=(0, -9.81, 0), periodic_z=(0, CASE["length"]))
     sim.add_wall(lifter_liner_mesh(CASE["diameter"], CASE["length"], CASE["n_lifters"], CASE["lifter_height"],
                                    CASE["lifter_width"], "liner"))
-    sim.add_particles(sites[~rock], 0.005, "steel", kind="ball")
-    sim.add_particles(sites[rock], 0.003, "ore", kind="rock")
+    sim.add_particles(sites[~rock], 0.005, "steel", particle_type=BALL)
+    sim.add_particles(sites[rock], 0.003, "ore", particle_type=ROCK)
     sim.run(0.2)
     case.start_rotation(sim)
     sim.run(0.6)

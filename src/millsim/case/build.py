@@ -8,7 +8,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.case.schema import G, Case
+from millsim.bodies import body_type
+from millsim.case.schema import Case
+from millsim.constants import G
 from millsim.dem import ContactModel, Materials, Plane, Rotation, Simulation, TriangleMesh
 from millsim.geometry import cone_end_mesh, lifter_liner_profile, profile_mesh, wave_liner_profile
 from millsim.mill.charge import (
@@ -49,13 +51,13 @@ class MillModel:
     def update_fillings(self):
         """Set ball_filling and ore_filling from the bodies now in the simulation (bed volume at the case's
         porosity over the simulated drum volume)."""
-        from millsim.dem.state import KINDS
+        from millsim.bodies import BALL, ROCK
 
         st = self.sim.state
         bed = math.pi * self.case.mill.diameter**2 / 4 * self.length * (1 - self.case.charge.porosity)
         vol = 4.0 / 3.0 * math.pi * st.radius**3
-        self.ball_filling = float(vol[st.kind == KINDS["ball"]].sum() / bed)
-        self.ore_filling = float(vol[st.kind == KINDS["rock"]].sum() / bed)
+        self.ball_filling = float(vol[st.particle_type == BALL].sum() / bed)
+        self.ore_filling = float(vol[st.particle_type == ROCK].sum() / bed)
 
     def start_rotation(self, spin_up=0.0):
         """Turn the drum walls at the case's speed, at once or ramped up linearly over ``spin_up`` (s)."""
@@ -168,7 +170,7 @@ def build_mill(case: Case, place_charge=True) -> MillModel:
         for k in ("ball", "rock"):
             sel = (material == m) & (kind == k)
             if sel.any():
-                sim.add_particles(pos[sel], diam[sel] / 2, m, kind=k)
+                sim.add_particles(pos[sel], diam[sel] / 2, m, particle_type=body_type(k))
     model = MillModel(case, sim, drum, length, z_belly=z0)
     model.update_fillings()
     return model

@@ -15,9 +15,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo, model_validator
 
-from millsim.constants import G
 from millsim._validation import InputError
-from millsim.dem.contact_laws import NORMAL_MODELS, ROLLING_MODELS
+from millsim.dem.registry import NORMAL_LAWS, ROLLING_LAWS
 from millsim.case.quantities import format_quantity, parse_quantity, parse_speed
 
 
@@ -255,8 +254,8 @@ def _engine_default(name):
 class ContactModelSpec(_Section):
     """The contact laws (millsim.dem.ContactModel): the choices and the defaults are the engine's."""
 
-    normal: Literal[tuple(NORMAL_MODELS)] = _engine_default("normal")
-    rolling: Literal[tuple(ROLLING_MODELS)] = _engine_default("rolling")
+    normal: Literal[tuple(NORMAL_LAWS)] = _engine_default("normal")
+    rolling: Literal[tuple(ROLLING_LAWS)] = _engine_default("rolling")
     damping: Literal["exact", "liggghts"] = Field(_engine_default("damping"), description=(
         "exact: the damping ratio that gives each pair's restitution for this law; liggghts: the closed form of "
         "EDEM and LIGGGHTS (Hertz rebounds about 5 % faster at e = 0.6)"))
@@ -527,10 +526,12 @@ class Case(_Section):
     # --- derived quantities
     def critical_speed_rpm(self):
         """N_c = 60/(2 pi) sqrt(2 g / D_c), rpm, with D_c the inside-liner diameter or D - d_ball."""
+        from millsim.models.power import critical_speed_rpm
+
         d = self.mill.diameter
         if self.operation.critical_speed_diameter == "minus-ball":
             d -= max(self.charge.ball_sizes)
-        return 60.0 / (2 * math.pi) * math.sqrt(2 * G / d)
+        return critical_speed_rpm(d)
 
     def speed_fraction_critical(self):
         kind, value = parse_speed("operation.speed", self.operation.speed)

@@ -17,9 +17,34 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
+from millsim.dem.layout import (
+    H_DELTA_MAX,
+    H_DELTA_OLD,
+    H_E_LOADING,
+    H_E_NORMAL,
+    H_E_ROLLING,
+    H_E_TANGENTIAL,
+    H_FN_OLD,
+    H_FT_OLD,
+    H_MR_OLD,
+    H_ROLL,
+    H_SHEAR,
+    H_T_START,
+    H_V_IMPACT,
+    N_HIST,
+    P_ETA_ROLL,
+    P_KT_RATIO,
+    P_LIMIT_FORCE,
+    P_NORMAL_MODEL,
+    P_ROLLING_MODEL,
+    P_TANGENTIAL_CAP,
+    P_V_CHAR,
+    TOUCH_LOADING,
+    TOUCH_NONE,
+    TOUCH_UNLOADING,
+)
 from millsim.dem.contact_laws import (
     NORMAL_HERTZ,
     NORMAL_HYSTERETIC,
@@ -28,44 +53,16 @@ from millsim.dem.contact_laws import (
     ROLLING_EPSD2,
     epsd_rolling_stiffness,
     hertz_normal_force,
+    hertz_secant_stiffness,
     hertz_tangential_damping,
     hertz_tangential_stiffness,
     hooke_stiffness_from_velocity,
     hysteretic_normal_force,
     linear_damping_coefficient,
+    linear_normal_force,
 )
 
-H_SHEAR = 0  # 3: accumulated tangential displacement (m); after separation: the contact point (m)
-H_ROLL = 3  # 3: rolling spring torque (N m)
-H_FT_OLD = 6  # 3: tangential force of the previous step (N)
-H_MR_OLD = 9  # 3: total rolling torque of the previous step (N m)
-H_FN_OLD = 12  # normal force of the previous step (N)
-H_DELTA_OLD = 13  # overlap of the previous step (m)
-H_DELTA_MAX = 14  # largest overlap of this contact (m)
-H_E_NORMAL = 15
-H_E_TANGENTIAL = 16
-H_E_ROLLING = 17
-H_E_LOADING = 18
-H_V_IMPACT = 19
-H_T_START = 20
-N_HIST = 21
-ANTISYMMETRIC_COLUMNS = np.arange(0, 12, dtype=np.int64)
-
-TOUCH_NONE = 0
-TOUCH_LOADING = 1
-TOUCH_UNLOADING = 2
-TOUCH_ENDED = 3  # ended during this step; waiting to be emitted as a collision event
-
-# model parameters packed in one float array (indices)
-P_NORMAL_MODEL = 0
-P_ROLLING_MODEL = 1
-P_LIMIT_FORCE = 2
-P_KT_RATIO = 3
-P_V_CHAR = 4
-P_ETA_ROLL = 5
-P_WALL_ROLL_ABSOLUTE = 6  # 1: rolling resistance at walls acts on the particle's absolute spin (LIGGGHTS)
-P_TANGENTIAL_CAP = 7  # 0: Coulomb cap on spring + dashpot (LAMMPS); 1: on the spring alone (LIGGGHTS)
-N_MODEL_PARAMS = 8
+# history columns (H_*), contact states (TOUCH_*) and model parameters (P_*): millsim.dem.layout
 
 
 @njit(cache=True, inline="always")
@@ -98,7 +95,7 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
     # --- normal force and stiffnesses
     if normal_model == NORMAL_HERTZ:
         f_n, s_n = hertz_normal_force(delta, delta_dot, y_eff, r_eff, m_eff, gamma_d)
-        k_n_secant = 4.0 / 3.0 * y_eff * math.sqrt(r_eff * delta)
+        k_n_secant = hertz_secant_stiffness(delta, y_eff, r_eff)
         k_t = hertz_tangential_stiffness(delta, g_eff, r_eff)
         c_t = hertz_tangential_damping(k_t, m_eff, gamma_d)
     else:
@@ -109,7 +106,7 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
         if normal_model == NORMAL_HYSTERETIC:
             f_n = hysteretic_normal_force(delta, delta_max, k_lin, rest)
         else:
-            f_n = k_lin * delta + linear_damping_coefficient(k_lin, m_eff, gamma_d) * delta_dot
+            f_n = linear_normal_force(delta, delta_dot, k_lin, m_eff, gamma_d)
     if model[P_LIMIT_FORCE] > 0.0 and f_n < 0.0:
         f_n = 0.0
     if delta > delta_max:

@@ -26,9 +26,7 @@ ROLLING_NONE = 0
 ROLLING_CDT = 1  # constant directional torque (EDEM "type A")
 ROLLING_EPSD = 2  # elastic-plastic spring-dashpot, Ai et al. (2011)
 ROLLING_EPSD2 = 3  # spring from k_t R*^2, no dashpot (LIGGGHTS epsd2)
-
-NORMAL_MODELS = {"linear": NORMAL_LINEAR, "hertz": NORMAL_HERTZ, "hysteretic": NORMAL_HYSTERETIC}
-ROLLING_MODELS = {"none": ROLLING_NONE, "cdt": ROLLING_CDT, "epsd": ROLLING_EPSD, "epsd2": ROLLING_EPSD2}
+# kernel codes; names, time steps and damping calibration per law: millsim.dem.registry
 
 
 @njit(cache=True, inline="always")
@@ -56,15 +54,20 @@ def damping_ratio_from_restitution(e):
 
 
 @njit(cache=True, inline="always")
+def hertz_secant_stiffness(delta, y_eff, r_eff):
+    """Hertz's secant stiffness k_n = F_elastic / delta = 4/3 Y* sqrt(R* delta), N/m (Johnson 1985)."""
+    return 4.0 / 3.0 * y_eff * math.sqrt(r_eff * delta)
+
+
+@njit(cache=True, inline="always")
 def hertz_normal_force(delta, delta_dot, y_eff, r_eff, m_eff, gamma_d):
     """Hertz-Mindlin normal force (N) and tangent normal stiffness S_n (N/m).
 
     F_n = 4/3 Y* sqrt(R* delta) delta + 2 sqrt(5/6) gamma_d sqrt(S_n m*) delta_dot,
     S_n = 2 Y* sqrt(R* delta), gamma_d = -beta. Source: LIGGGHTS normal_model_hertz.h.
     """
-    sqrt_rd = math.sqrt(r_eff * delta)
-    s_n = 2.0 * y_eff * sqrt_rd
-    k_n = 4.0 / 3.0 * y_eff * sqrt_rd
+    s_n = 2.0 * y_eff * math.sqrt(r_eff * delta)
+    k_n = hertz_secant_stiffness(delta, y_eff, r_eff)
     c_n = 2.0 * math.sqrt(5.0 / 6.0) * gamma_d * math.sqrt(s_n * m_eff)
     return k_n * delta + c_n * delta_dot, s_n
 
@@ -126,11 +129,17 @@ def epsd_rolling_stiffness(k_n, mu_r, r_eff):
 
 
 @njit(cache=True, inline="always")
-def epsd_rolling_inertia(m_eff_rot_i, m_eff_rot_j):
-    """Reduced rolling inertia I_r = 1.4 (I_i' I_j')/(I_i' + I_j') with I' = m R^2 (1.4 m R^2 for a wall)."""
-    if m_eff_rot_j == math.inf:
-        return 1.4 * m_eff_rot_i
-    return 1.4 * m_eff_rot_i * m_eff_rot_j / (m_eff_rot_i + m_eff_rot_j)
+def epsd_rolling_inertia(m_i, r_i, m_j, r_j):
+    """Reduced rolling inertia of a pair, I_r = 1.4 I_i' I_j' / (I_i' + I_j') with I' = m R^2, kg m2 (Ai et al. 2011)."""
+    ii = m_i * r_i * r_i
+    ij = m_j * r_j * r_j
+    return 1.4 * ii * ij / (ii + ij)
+
+
+@njit(cache=True, inline="always")
+def epsd_rolling_inertia_wall(m_i, r_i):
+    """Rolling inertia of a sphere against a wall (I_j' infinite), I_r = 1.4 m R^2, kg m2 (Ai et al. 2011)."""
+    return 1.4 * m_i * r_i * r_i
 
 
 def linear_contact_duration(k_n, m_eff, e):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from millsim.dem.kernels import N_EV
+from millsim.dem.layout import N_EV
 
 EVENT_COLUMNS = ("i", "j", "t_start", "t_end", "e_normal", "e_tangential", "e_rolling", "e_loading", "v_impact",
                  "delta_max", "m_eff", "x", "y", "z")

@@ -12,8 +12,25 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from millsim.dem.contact import (
-    P_WALL_ROLL_ABSOLUTE,
+from millsim.dem.contact import contact_record_point, contact_separate, contact_update
+from millsim.dem.contact_laws import effective_shear_modulus, effective_youngs_modulus, epsd_rolling_inertia, \
+    epsd_rolling_inertia_wall
+from millsim.dem.detection import MAX_CELL_TRIANGLES, MAX_WALL_CANDIDATES, sphere_sphere, wall_candidates
+from millsim.dem.layout import (
+    EV_DELTA_MAX,
+    EV_E_LOADING,
+    EV_E_NORMAL,
+    EV_E_ROLLING,
+    EV_E_TANGENTIAL,
+    EV_I,
+    EV_J,
+    EV_M_EFF,
+    EV_T_END,
+    EV_T_START,
+    EV_V_IMPACT,
+    EV_X,
+    EV_Y,
+    EV_Z,
     H_DELTA_MAX,
     H_DELTA_OLD,
     H_E_LOADING,
@@ -23,40 +40,37 @@ from millsim.dem.contact import (
     H_SHEAR,
     H_T_START,
     H_V_IMPACT,
-    N_HIST,
+    K_AXIS,
+    K_ORIGIN,
+    K_SPEED,
+    P_WALL_ROLL_ABSOLUTE,
     TOUCH_ENDED,
     TOUCH_NONE,
-    contact_record_point,
-    contact_separate,
-    contact_update,
+    W_NORMAL,
 )
 from millsim.dem.pool import pool_give, pool_take
-from millsim.dem.contact_laws import effective_shear_modulus, effective_youngs_modulus
 
-WALL_PLANE = 0
-WALL_CYLINDER = 1
-WALL_MESH = 2
-
-# event record columns (float64): see millsim.dem.events
-EV_I, EV_J, EV_T_START, EV_T_END, EV_E_NORMAL, EV_E_TANGENTIAL, EV_E_ROLLING, EV_E_LOADING, EV_V_IMPACT, \
-    EV_DELTA_MAX, EV_M_EFF, EV_X, EV_Y, EV_Z = range(14)
-N_EV = 14
-W_NORMAL = N_HIST  # wall-pool rows: the contact history, then the contact normal (3)
-WALL_POOL_WIDTH = N_HIST + 3
 INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each keeps its own largest displacement)
 
 
 @njit(cache=True, parallel=True)
-def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, pair_row, hist, touch, pool_free,
-                pool_lo, pool_n_free, y_eff_tab, g_eff_tab, gamma_tab, rest_tab, mu_tab, mur_tab, kn_tab, model, dt,
-                time, periodic_z, lz, chunk_bounds, force_buf, torque_buf, ended_count, ended_rows, dropped):
+def pair_forces(particles, pairs, contact, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
-    A pair's history is row ``pair_row[p]`` of the pool (``hist``, ``touch``; millsim.dem.pool),
-    taken from the chunk's own segment when the pair first touches. A contact that finds its
-    segment exhausted is counted in ``dropped`` and skipped (the step loop rebuilds, with fresh
-    headroom, long before that can happen).
+    ``particles``, ``pairs``, ``contact``, ``box``: the structures of millsim.dem.structures. A pair's
+    history is row ``pairs.row[p]`` of the pool (millsim.dem.pool), taken from the chunk's own segment
+    when the pair first touches. A contact that finds its segment exhausted is counted in ``dropped``
+    and skipped (the step loop rebuilds, with fresh headroom, long before that can happen).
     """
+    pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
+    radius, mass, material = particles.radius, particles.mass, particles.material
+    pair_start, pair_j, pair_row, hist, touch = pairs.start, pairs.j, pairs.row, pairs.hist, pairs.touch
+    pool_free, pool_lo, pool_n_free, chunk_bounds = pairs.pool_free, pairs.pool_lo, pairs.pool_n_free, pairs.chunks
+    y_eff_tab, g_eff_tab, gamma_tab = contact.y_eff, contact.g_eff, contact.damping_ratio
+    rest_tab, mu_tab, mur_tab, kn_tab = contact.restitution, contact.friction, contact.rolling_friction, \
+        contact.normal_stiffness
+    model = contact.params
+    periodic_z, lz = box.periodic_z, box.lz
     n_chunks = chunk_bounds.size - 1
     for c in prange(n_chunks):
         fb = force_buf[c]  # zero on entry: finish_step empties them as it sums
@@ -69,12 +83,7 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, pai
             for p in range(pair_start[i], pair_start[i + 1]):
                 j = pair_j[p]
                 row = pair_row[p]
-                dx = pos[i, 0] - pos[j, 0]
-                dy = pos[i, 1] - pos[j, 1]
-                dz = pos[i, 2] - pos[j, 2]
-                if periodic_z:
-                    dz -= lz * math.floor(dz / lz + 0.5)
-                rsq = dx * dx + dy * dy + dz * dz
+                dx, dy, dz, rsq = sphere_sphere(pos, i, j, periodic_z, lz)
                 rj = radius[j]
                 rsum = ri + rj
                 if rsq >= rsum * rsum:
@@ -114,9 +123,7 @@ def pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, pai
                 mj = material[j]
                 m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
                 r_eff = ri * rj / rsum
-                ii = mass[i] * ri * ri
-                ij = mass[j] * rj * rj
-                i_roll = 1.4 * ii * ij / (ii + ij)
+                i_roll = epsd_rolling_inertia(mass[i], ri, mass[j], rj)
                 f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
                     hist, row, touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
                     y_eff_tab[mi, mj], g_eff_tab[mi, mj], gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj],
@@ -177,14 +184,18 @@ def _write_event(out, k, id_i, id_j, hist, row, time, m_eff):
 
 
 @njit(cache=True)
-def collect_events(pair_start, pair_j, pair_row, hist, touch, pool_free, pool_lo, pool_n_free, pair_chunks,
-                   wall_near, wall_slot_wall, wall_slot_row, wall_hist, wall_touch, wall_pool_free, wall_pool_lo,
-                   wall_pool_n_free, wall_chunks, n_slots, particle_id, mass, time, out):
-    """Copy ended pair and wall contacts into event rows ``out`` and give their pool rows back.
+def collect_events(pairs, contacts, particle_id, mass, time, out):
+    """Copy ended pair and wall contacts (``pairs``: PairContacts, ``contacts``: WallContacts) into event rows
+    ``out`` and give their pool rows back.
 
     Wall events have j = -1 - wall index. Returns the number written; when ``out`` fills up the
     remaining contacts stay flagged, to be collected once the caller has flushed the buffer.
     """
+    pair_start, pair_j, pair_row, hist, touch = pairs.start, pairs.j, pairs.row, pairs.hist, pairs.touch
+    pool_free, pool_lo, pool_n_free, pair_chunks = pairs.pool_free, pairs.pool_lo, pairs.pool_n_free, pairs.chunks
+    wall_near, wall_slot_wall, wall_slot_row = contacts.near, contacts.slot_wall, contacts.slot_row
+    wall_hist, wall_touch, n_slots, wall_chunks = contacts.hist, contacts.touch, contacts.n_slots, contacts.chunks
+    wall_pool_free, wall_pool_lo, wall_pool_n_free = contacts.pool_free, contacts.pool_lo, contacts.pool_n_free
     k = 0
     for c in range(pair_chunks.size - 1):
         for i in range(pair_chunks[c], pair_chunks[c + 1]):
@@ -232,16 +243,21 @@ def _release_wall(wall_slot_wall, wall_slot_row, q, wall_touch, wall_pool_free, 
 
 
 @njit(cache=True, parallel=True)
-def collect_listed_events(pair_j, pair_row, hist, touch, pool_free, pool_lo, pool_n_free, pair_ended,
-                          pair_ended_rows, wall_slot_wall, wall_slot_row, wall_hist, wall_touch, wall_pool_free,
-                          wall_pool_lo, wall_pool_n_free, wall_ended, wall_ended_rows, particle_id, mass, time, out):
-    """Like :func:`collect_events`, but visits only the contacts the kernels listed as ended this step.
+def collect_listed_events(pairs, pair_ended, pair_ended_rows, contacts, wall_ended, wall_ended_rows, particle_id,
+                          mass, time, out):
+    """Like :func:`collect_events`, but visits only the contacts the kernels listed as ended this step
+    (``pair_ended[c]`` of chunk c in ``pair_ended_rows[c]``: particle, pair; likewise for wall slots).
 
     Chunks are collected in parallel, each into its own stretch of ``out`` (the order is that of
     the full scan: pair chunks, then wall chunks) and each giving rows back to its own pool segment.
     Returns the number written, or -1 when a list overflowed or ``out`` is too small (then the caller
     falls back to the full scan, which misses nothing).
     """
+    pair_j, pair_row, hist, touch = pairs.j, pairs.row, pairs.hist, pairs.touch
+    pool_free, pool_lo, pool_n_free = pairs.pool_free, pairs.pool_lo, pairs.pool_n_free
+    wall_slot_wall, wall_slot_row, wall_hist, wall_touch = contacts.slot_wall, contacts.slot_row, contacts.hist, \
+        contacts.touch
+    wall_pool_free, wall_pool_lo, wall_pool_n_free = contacts.pool_free, contacts.pool_lo, contacts.pool_n_free
     n_pc = pair_ended.size
     n_wc = wall_ended.size
     offset = np.zeros(n_pc + n_wc + 1, np.int64)
@@ -281,58 +297,6 @@ def collect_listed_events(pair_j, pair_row, hist, touch, pool_free, pool_lo, poo
 # ----------------------------------------------------------------------------------------------- walls
 
 @njit(cache=True, inline="always")
-def _closest_point_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
-    """Closest point of triangle abc to p and its feature: 0 face, 1-3 edge ab/bc/ca, 4-6 vertex a/b/c.
-
-    Ericson (2005), Real-Time Collision Detection, sec. 5.1.5.
-    """
-    abx, aby, abz = bx - ax, by - ay, bz - az
-    acx, acy, acz = cx - ax, cy - ay, cz - az
-    apx, apy, apz = px - ax, py - ay, pz - az
-    d1 = abx * apx + aby * apy + abz * apz
-    d2 = acx * apx + acy * apy + acz * apz
-    if d1 <= 0.0 and d2 <= 0.0:
-        return ax, ay, az, 4
-    bpx, bpy, bpz = px - bx, py - by, pz - bz
-    d3 = abx * bpx + aby * bpy + abz * bpz
-    d4 = acx * bpx + acy * bpy + acz * bpz
-    if d3 >= 0.0 and d4 <= d3:
-        return bx, by, bz, 5
-    vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        v = d1 / (d1 - d3)
-        return ax + v * abx, ay + v * aby, az + v * abz, 1
-    cpx, cpy, cpz = px - cx, py - cy, pz - cz
-    d5 = abx * cpx + aby * cpy + abz * cpz
-    d6 = acx * cpx + acy * cpy + acz * cpz
-    if d6 >= 0.0 and d5 <= d6:
-        return cx, cy, cz, 6
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        w = d2 / (d2 - d6)
-        return ax + w * acx, ay + w * acy, az + w * acz, 3
-    va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-        w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        return bx + w * (cx - bx), by + w * (cy - by), bz + w * (cz - bz), 2
-    denom = 1.0 / (va + vb + vc)
-    v = vb * denom
-    w = vc * denom
-    return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w, 0
-
-
-@njit(cache=True, inline="always")
-def _rotate(x, y, z, ux, uy, uz, c, s):
-    """Rodrigues rotation of (x, y, z) about unit axis u by the angle with cos c and sin s."""
-    d = ux * x + uy * y + uz * z
-    kx = uy * z - uz * y
-    ky = uz * x - ux * z
-    kz = ux * y - uy * x
-    return (x * c + kx * s + ux * d * (1.0 - c), y * c + ky * s + uy * d * (1.0 - c),
-            z * c + kz * s + uz * d * (1.0 - c))
-
-
-@njit(cache=True, inline="always")
 def _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz, kin, absolute_roll):
     """Velocity of particle i's surface relative to the wall's at a contact point, and the rolling spin.
 
@@ -340,42 +304,40 @@ def _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz, kin, abs
     Omega u x r; the particle's surface moves at v_i - arm omega_i x n. The rolling spin is
     omega_i - Omega u, or omega_i alone with ``absolute_roll`` (as LIGGGHTS).
     """
-    om = kin[6]
-    vrx = vel[i, 0] - arm * (omega[i, 1] * nz - omega[i, 2] * ny) - om * (kin[4] * oz - kin[5] * oy)
-    vry = vel[i, 1] - arm * (omega[i, 2] * nx - omega[i, 0] * nz) - om * (kin[5] * ox - kin[3] * oz)
-    vrz = vel[i, 2] - arm * (omega[i, 0] * ny - omega[i, 1] * nx) - om * (kin[3] * oy - kin[4] * ox)
+    om = kin[K_SPEED]
+    ux, uy, uz = kin[K_AXIS], kin[K_AXIS + 1], kin[K_AXIS + 2]
+    vrx = vel[i, 0] - arm * (omega[i, 1] * nz - omega[i, 2] * ny) - om * (uy * oz - uz * oy)
+    vry = vel[i, 1] - arm * (omega[i, 2] * nx - omega[i, 0] * nz) - om * (uz * ox - ux * oz)
+    vrz = vel[i, 2] - arm * (omega[i, 0] * ny - omega[i, 1] * nx) - om * (ux * oy - uy * ox)
     om_roll = 0.0 if absolute_roll else om
-    return (vrx, vry, vrz, omega[i, 0] - om_roll * kin[3], omega[i, 1] - om_roll * kin[4],
-            omega[i, 2] - om_roll * kin[5])
-
-
-MAX_WALL_CANDIDATES = 16
-MAX_CELL_TRIANGLES = 32
-SMOOTH_FACET_COS = math.cos(math.radians(15.0))
+    return vrx, vry, vrz, omega[i, 0] - om_roll * ux, omega[i, 1] - om_roll * uy, omega[i, 2] - om_roll * uz
 
 
 @njit(cache=True, parallel=True)
-def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, wall_kin, wall_material,
-                mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_near,
-                wall_slot_wall, wall_slot_row, wall_hist, wall_touch, wall_pool_free, wall_pool_lo, wall_pool_n_free,
-                n_slots, y_eff_tab, g_eff_tab, gamma_tab, rest_tab, mu_tab, mur_tab, kn_tab, model, dt, time,
-                periodic_z, zlo, lz, chunk_bounds, force, torque, wall_force_buf, wall_torque_buf, ended_count,
-                overflow_count, ended_rows):
+def wall_forces(particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wall_force_buf,
+                wall_torque_buf, ended_count, overflow_count, ended_rows):
     """Forces of all walls on the particles near them (added to ``force``/``torque``: in the step loop
     the first per-chunk pair buffer, which finish_step sums), and their reaction per wall.
 
-    Only the particles listed in ``wall_near`` (those that can reach a wall before the next
-    neighbour rebuild) are visited; chunks are ranges of that list. Particle ``wall_near[k]`` has
-    ``n_slots`` wall-contact slots q = k n_slots + s: the wall it touches (``wall_slot_wall``) and a
-    row of the wall pool (``wall_slot_row``: history, then the contact normal in columns
-    W_NORMAL..W_NORMAL+2).
-
-    wall_geom rows: plane (point 3, normal 3); cylinder (axis point 3, axis 3, radius); mesh (index).
-    wall_kin rows: rotation origin (3), unit axis (3), angular speed (rad/s), angle now (rad), and
-    its cosine and sine.
-    Contacts are matched to history slots by wall index and normal direction.
+    ``walls``: the model's WallGeometry; ``wall_kin``: the walls' kinematics rows (layout.K_*);
+    ``contacts``: the WallContacts. Only the particles listed in ``contacts.near`` (those that can reach a
+    wall before the next neighbour rebuild) are visited; chunks are ranges of that list. Particle
+    ``near[k]`` has ``n_slots`` wall-contact slots q = k n_slots + s: the wall it touches (``slot_wall``)
+    and a row of the wall pool (``slot_row``: history, then the contact normal in columns W_NORMAL..+2).
+    Contacts are found by millsim.dem.detection and matched to history slots by wall index and normal
+    direction.
     """
-    n_walls = wall_type.size
+    pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
+    radius, mass, material = particles.radius, particles.mass, particles.material
+    wall_material = walls.material
+    wall_near, wall_slot_wall, wall_slot_row = contacts.near, contacts.slot_wall, contacts.slot_row
+    wall_hist, wall_touch, n_slots, chunk_bounds = contacts.hist, contacts.touch, contacts.n_slots, contacts.chunks
+    wall_pool_free, wall_pool_lo, wall_pool_n_free = contacts.pool_free, contacts.pool_lo, contacts.pool_n_free
+    y_eff_tab, g_eff_tab, gamma_tab = contact.y_eff, contact.g_eff, contact.damping_ratio
+    rest_tab, mu_tab, mur_tab, kn_tab = contact.restitution, contact.friction, contact.rolling_friction, \
+        contact.normal_stiffness
+    model = contact.params
+    periodic_z, zlo, lz = box.periodic_z, box.zlo, box.lz
     n_chunks = chunk_bounds.size - 1
     for c in prange(n_chunks):
         wfb = wall_force_buf[c]
@@ -401,39 +363,8 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
             px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
             if periodic_z:
                 pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
-            nc = 0
-            for w in range(n_walls):
-                t = wall_type[w]
-                g = wall_geom[w]
-                if t == WALL_PLANE:
-                    dist = (px - g[0]) * g[3] + (py - g[1]) * g[4] + (pz - g[2]) * g[5]
-                    if dist < ri and nc < MAX_WALL_CANDIDATES:
-                        cand_w[nc] = w
-                        cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = g[3], g[4], g[5]
-                        cand_p[nc, 0], cand_p[nc, 1], cand_p[nc, 2] = px - dist * g[3], py - dist * g[4], pz - dist * g[5]
-                        cand_d[nc] = dist
-                        cand_tri[nc] = -1
-                        nc += 1
-                elif t == WALL_CYLINDER:
-                    qx, qy, qz = px - g[0], py - g[1], pz - g[2]
-                    a = qx * g[3] + qy * g[4] + qz * g[5]
-                    rx, ry, rz = qx - a * g[3], qy - a * g[4], qz - a * g[5]
-                    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
-                    dist = g[6] - rho
-                    if dist < ri and rho > 0.0 and nc < MAX_WALL_CANDIDATES:
-                        cand_w[nc] = w
-                        cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = -rx / rho, -ry / rho, -rz / rho
-                        s = g[6] / rho
-                        cand_p[nc, 0] = g[0] + a * g[3] + rx * s
-                        cand_p[nc, 1] = g[1] + a * g[4] + ry * s
-                        cand_p[nc, 2] = g[2] + a * g[5] + rz * s
-                        cand_d[nc] = dist
-                        cand_tri[nc] = -1
-                        nc += 1
-                else:
-                    nc = _mesh_candidates(px, py, pz, ri, w, int(g[0]), wall_kin[w], mesh_tri, mesh_tri_start,
-                                          mesh_grid_meta, mesh_grid_start, mesh_grid_tris, cand_w, cand_n, cand_p,
-                                          cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2)
+            nc = wall_candidates(px, py, pz, ri, walls, wall_kin, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat,
+                                 near_t, near_feat, near_p, near_d2)
             # --- match candidates to history slots
             for s in range(n_slots):
                 slot_used[s] = False
@@ -473,7 +404,9 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 wall_hist[row, W_NORMAL + 2] = cand_n[k, 2]
                 nx, ny, nz = cand_n[k, 0], cand_n[k, 1], cand_n[k, 2]
                 kin = wall_kin[w]
-                ox, oy, oz = cand_p[k, 0] - kin[0], cand_p[k, 1] - kin[1], cand_p[k, 2] - kin[2]
+                ox = cand_p[k, 0] - kin[K_ORIGIN]
+                oy = cand_p[k, 1] - kin[K_ORIGIN + 1]
+                oz = cand_p[k, 2] - kin[K_ORIGIN + 2]
                 arm = cand_d[k]  # centre to contact point
                 vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz,
                                                                        kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
@@ -482,7 +415,7 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                 delta = ri - cand_d[k]
                 f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
                     wall_hist, row, wall_touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, mass[i], ri,
-                    1.4 * mass[i] * ri * ri, y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw],
+                    epsd_rolling_inertia_wall(mass[i], ri), y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw],
                     rest_tab[mi, mw], mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw], model, dt, time)
                 wall_touch[row] = t_new
                 fx = f_n * nx + ftx
@@ -513,7 +446,9 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                         nx, ny, nz = wall_hist[row, W_NORMAL], wall_hist[row, W_NORMAL + 1], wall_hist[row, W_NORMAL + 2]
                         w = wall_slot_wall[q]
                         kin = wall_kin[w]
-                        ox, oy, oz = px - ri * nx - kin[0], py - ri * ny - kin[1], pz - ri * nz - kin[2]
+                        ox = px - ri * nx - kin[K_ORIGIN]
+                        oy = py - ri * ny - kin[K_ORIGIN + 1]
+                        oz = pz - ri * nz - kin[K_ORIGIN + 2]
                         vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(
                             vel, omega, i, ri, nx, ny, nz, ox, oy, oz, kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
                         vn = vrx * nx + vry * ny + vrz * nz
@@ -534,158 +469,6 @@ def wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, w
                                       wall_pool_n_free, c)
         ended_count[c] = n_ended
         overflow_count[c] = n_over
-
-
-@njit(cache=True, inline="always")
-def _point_on_triangle(mesh_tri, t, px, py, pz, tol):
-    q = mesh_tri[t]
-    cx, cy, cz, f = _closest_point_triangle(px, py, pz, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8])
-    dx, dy, dz = px - cx, py - cy, pz - cz
-    return dx * dx + dy * dy + dz * dz < tol * tol
-
-
-@njit(cache=True, inline="always")
-def _mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, mesh_tri_start, meta, grid_start, grid_tris, cand_w,
-                     cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
-    """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.
-
-    The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis).
-    Triangle rows (18 floats): vertices a, b, c, unit normal, then flags of which edges (ab, bc, ca)
-    and vertices can be contacted at all (convex or open ones: walls.mesh_feature_activity).
-    Candidates are sorted face first, then edge, then vertex; an edge or vertex contact is dropped
-    when it is inactive, when its closest point lies on a face in contact (a shared edge or vertex)
-    or in the plane of one, so a flat surface split into triangles acts as one plane, a convex edge
-    as one contact and a concave corner as its faces.
-    """
-    ox, oy, oz = kin[0], kin[1], kin[2]
-    ux, uy, uz = kin[3], kin[4], kin[5]
-    c = kin[8]  # cos and sin of the current angle, set once per step
-    s = kin[9]
-    bx, by, bz = _rotate(px - ox, py - oy, pz - oz, ux, uy, uz, c, -s)
-    bx += ox
-    by += oy
-    bz += oz
-    # grid meta: lo(3), h, n(3)
-    gx = int(math.floor((bx - meta[mesh, 0]) / meta[mesh, 3]))
-    gy = int(math.floor((by - meta[mesh, 1]) / meta[mesh, 3]))
-    gz = int(math.floor((bz - meta[mesh, 2]) / meta[mesh, 3]))
-    nxg, nyg, nzg = int(meta[mesh, 4]), int(meta[mesh, 5]), int(meta[mesh, 6])
-    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
-        return nc
-    cell = (gz * nyg + gy) * nxg + gx
-    base = int(meta[mesh, 7])
-    a = grid_start[base + cell]
-    b = grid_start[base + cell + 1]
-    if a == b:
-        return nc
-    # closest points of all triangles of the cell, once
-    n_near = 0
-    r2 = ri * ri
-    for k in range(a, b):
-        t = grid_tris[k]
-        q = mesh_tri[t]
-        # a triangle whose plane is a radius away or more is out of reach (exact, and one dot
-        # product instead of the closest-point search: cells sized for the largest ball hold many)
-        dn = (bx - q[0]) * q[9] + (by - q[1]) * q[10] + (bz - q[2]) * q[11]
-        if dn >= ri or dn <= -ri:
-            continue
-        cpx, cpy, cpz, feat = _closest_point_triangle(bx, by, bz, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7],
-                                                      q[8])
-        dx, dy, dz = bx - cpx, by - cpy, bz - cpz
-        d2 = dx * dx + dy * dy + dz * dz
-        if d2 >= r2 or d2 == 0.0:
-            continue
-        # a sphere behind a face (centre on the back side) is not in contact with it
-        if feat == 0 and dx * q[9] + dy * q[10] + dz * q[11] <= 0.0:
-            continue
-        # flat and concave edges and their vertices are never contacts of their own (faces hold them);
-        # a centre right above such an edge (both triangles report it) counts as a face contact
-        if feat > 0 and q[11 + feat] == 0.0:
-            dn = dx * q[9] + dy * q[10] + dz * q[11]
-            if dn <= 0.0 or d2 - dn * dn > (1e-6 * ri) ** 2:
-                continue
-            feat = 0
-        if n_near < MAX_CELL_TRIANGLES:
-            near_t[n_near] = t
-            near_feat[n_near] = feat
-            near_p[n_near, 0], near_p[n_near, 1], near_p[n_near, 2] = cpx, cpy, cpz
-            near_d2[n_near] = d2
-            n_near += 1
-    if n_near == 0:
-        return nc
-    first = nc
-    tol = 1e-9 * ri
-    for feature_pass in range(3):  # faces, then edges, then vertices
-        for k in range(n_near):
-            feat = near_feat[k]
-            kind = 0 if feat == 0 else (1 if feat <= 3 else 2)
-            if kind != feature_pass:
-                continue
-            t = near_t[k]
-            q = mesh_tri[t]
-            cpx, cpy, cpz = near_p[k, 0], near_p[k, 1], near_p[k, 2]
-            dx, dy, dz = bx - cpx, by - cpy, bz - cpz
-            if kind > 0:
-                dup = False
-                # against every face in contact, including those merged into a deeper facet below:
-                # a merged face still holds its edges, or its neighbours' edges would act twice
-                for k2 in range(n_near):
-                    if near_feat[k2] != 0:
-                        continue
-                    tm = near_t[k2]
-                    if _point_on_triangle(mesh_tri, tm, cpx, cpy, cpz, tol):
-                        dup = True  # a shared edge or vertex of a face in contact
-                        break
-                    qm = mesh_tri[tm]
-                    off = (cpx - qm[0]) * qm[9] + (cpy - qm[1]) * qm[10] + (cpz - qm[2]) * qm[11]
-                    if abs(off) < tol:
-                        dup = True  # an edge or vertex in the plane of a face in contact: same flat surface
-                        break
-                if not dup:
-                    for m in range(first, nc):
-                        if cand_feat[m] != 0 and _point_on_triangle(mesh_tri, cand_tri[m], cpx, cpy, cpz, tol):
-                            dup = True  # a shared edge or vertex of an edge or vertex already in contact
-                            break
-                if dup:
-                    continue
-            d = math.sqrt(near_d2[k])
-            if kind == 0:
-                # faces of a tessellated smooth surface (normals within SMOOTH_FACET_COS) are one
-                # contact, the deepest: otherwise a sphere at a shallow concave kink touches both
-                # facets with nearly the same overlap and feels twice the force
-                merged = False
-                for m in range(first, nc):
-                    if cand_feat[m] == 0:
-                        qm = mesh_tri[cand_tri[m]]
-                        if qm[9] * q[9] + qm[10] * q[10] + qm[11] * q[11] > SMOOTH_FACET_COS:
-                            merged = True
-                            if d < cand_d[m]:
-                                _store_mesh_candidate(m, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux,
-                                                      uy, uz, c, s, cand_w, cand_n, cand_p, cand_d, cand_tri,
-                                                      cand_feat)
-                            break
-                if merged:
-                    continue
-            if nc >= MAX_WALL_CANDIDATES:
-                return nc
-            _store_mesh_candidate(nc, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux, uy, uz, c, s, cand_w,
-                                  cand_n, cand_p, cand_d, cand_tri, cand_feat)
-            nc += 1
-    return nc
-
-
-@njit(cache=True, inline="always")
-def _store_mesh_candidate(k, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux, uy, uz, c, s, cand_w, cand_n,
-                          cand_p, cand_d, cand_tri, cand_feat):
-    wnx, wny, wnz = _rotate(dx / d, dy / d, dz / d, ux, uy, uz, c, s)
-    wpx, wpy, wpz = _rotate(cpx - ox, cpy - oy, cpz - oz, ux, uy, uz, c, s)
-    cand_w[k] = w
-    cand_n[k, 0], cand_n[k, 1], cand_n[k, 2] = wnx, wny, wnz
-    cand_p[k, 0], cand_p[k, 1], cand_p[k, 2] = wpx + ox, wpy + oy, wpz + oz
-    cand_d[k] = d
-    cand_tri[k] = t
-    cand_feat[k] = feat
-    return
 
 
 # ----------------------------------------------------------------------------------------------- integration
@@ -836,4 +619,4 @@ def pair_property_tables(youngs, poisson):
     return y_eff, g_eff
 
 
-__all__ = ["pair_forces", "wall_forces", "first_half", "finish_step", "collect_events", "N_HIST", "N_EV"]
+__all__ = ["pair_forces", "wall_forces", "first_half", "finish_step", "collect_events", "collect_listed_events"]

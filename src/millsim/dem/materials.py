@@ -13,23 +13,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.dem.contact_laws import (
-    NORMAL_MODELS,
-    ROLLING_MODELS,
-    damping_ratio_for_restitution,
-    damping_ratio_from_restitution,
-)
-from millsim.dem.contact import (
+from millsim.dem.layout import (
     N_MODEL_PARAMS,
     P_ETA_ROLL,
     P_KT_RATIO,
     P_LIMIT_FORCE,
     P_NORMAL_MODEL,
     P_ROLLING_MODEL,
-    P_V_CHAR,
     P_TANGENTIAL_CAP,
+    P_V_CHAR,
     P_WALL_ROLL_ABSOLUTE,
 )
+from millsim.dem.registry import NORMAL_LAWS, ROLLING_LAWS
+from millsim.dem.contact_laws import damping_ratio_from_restitution
 
 
 @dataclass(frozen=True)
@@ -112,10 +108,10 @@ class ContactModel:
         if self.damping not in ("exact", "liggghts"):
             raise InputError(f"damping = {self.damping!r} is invalid: choose 'exact' (restitution in = restitution out) "
                              "or 'liggghts' (the closed-form beta of EDEM/LIGGGHTS)")
-        if self.normal not in NORMAL_MODELS:
-            raise InputError(f"normal = {self.normal!r} is invalid: choose one of {sorted(NORMAL_MODELS)}")
-        if self.rolling not in ROLLING_MODELS:
-            raise InputError(f"rolling = {self.rolling!r} is invalid: choose one of {sorted(ROLLING_MODELS)}")
+        if self.normal not in NORMAL_LAWS:
+            raise InputError(f"normal = {self.normal!r} is invalid: choose one of {sorted(NORMAL_LAWS)}")
+        if self.rolling not in ROLLING_LAWS:
+            raise InputError(f"rolling = {self.rolling!r} is invalid: choose one of {sorted(ROLLING_LAWS)}")
         if not self.tangential_stiffness_ratio > 0:
             raise InputError("tangential_stiffness_ratio must be > 0")
         if not self.characteristic_velocity > 0:
@@ -125,8 +121,8 @@ class ContactModel:
 
     def as_array(self):
         p = np.zeros(N_MODEL_PARAMS)
-        p[P_NORMAL_MODEL] = NORMAL_MODELS[self.normal]
-        p[P_ROLLING_MODEL] = ROLLING_MODELS[self.rolling]
+        p[P_NORMAL_MODEL] = NORMAL_LAWS[self.normal].code
+        p[P_ROLLING_MODEL] = ROLLING_LAWS[self.rolling].code
         p[P_LIMIT_FORCE] = 1.0 if self.limit_force else 0.0
         p[P_KT_RATIO] = self.tangential_stiffness_ratio
         p[P_V_CHAR] = self.characteristic_velocity
@@ -193,10 +189,11 @@ class Materials:
                 mu[a, b] = pair.friction
                 mur[a, b] = pair.rolling_friction
                 kn[a, b] = pair.normal_stiffness
-                if contact is None or contact.damping == "liggghts" or contact.normal == "hysteretic":
+                if contact is None:
                     gamma[a, b] = damping_ratio_from_restitution(pair.restitution)
                 else:
-                    gamma[a, b] = damping_ratio_for_restitution(pair.restitution, contact.normal, contact.limit_force)
+                    gamma[a, b] = NORMAL_LAWS[contact.normal].damping_ratio(pair.restitution, contact.damping,
+                                                                           contact.limit_force)
         return gamma, rest, mu, mur, kn
 
     def property_arrays(self):

@@ -3,8 +3,8 @@
 Particles are put into levels by radius (within a level radii differ by at most a factor 2). Level l
 has its own grid with cell size h_l = 2 r_max,l + skin. A pair (i, j) with level(i) <= level(j) is
 found from i by scanning the cells of j's level around i: since r_i + r_j + skin <= h_level(j),
-nothing is missed, and a small rock never scans cells sized for a large ball (the cost of a single
-grid set by the largest ball). Same-level pairs are met once (a half stencil: the own cell and the
+nothing is missed, and a small sphere never scans cells sized for a large one (the cost of a single
+grid set by the largest sphere). Same-level pairs are met once (a half stencil: the own cell and the
 13 cells after it), cross-level pairs once (from the smaller particle), so the list is a half list;
 the owner of a pair may be either particle. Periodicity along z is handled with the minimum
 image. The list is rebuilt only when some particle has moved more than skin/2 since the last build.
@@ -192,7 +192,7 @@ def _compact_blocks(blocks, block_bounds, seg_lo, seg, pair_start, pair_j):
 
 
 @njit(cache=True, parallel=True)
-def _gather_cells(pos, radius, cell_particles, cell_start, cells_off_l, starts_off_l, cell_xyzr, rank):
+def _gather_cells(pos, radius, cell_particles, cell_start, cells_off_l, cell_xyzr, rank):
     """Positions and radii in cell order, and each particle's place within its cell."""
     ncell = cell_start.size - 1
     for c in prange(ncell):
@@ -254,7 +254,7 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_
     cell_xyzr = np.empty((cell_particles_all.size, 4))
     rank = np.empty(n, np.int64)
     for lv in range(n_levels):
-        _gather_cells(pos, radius, cells[lv], starts[lv], cells_off[lv], starts_off[lv], cell_xyzr, rank)
+        _gather_cells(pos, radius, cells[lv], starts[lv], cells_off[lv], cell_xyzr, rank)
     grid = (pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
             cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz)
     block_bounds = np.minimum(np.arange(0, n + SEARCH_BLOCK, SEARCH_BLOCK, dtype=np.int64), n)

@@ -19,19 +19,40 @@ import numba
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.dem import contact_laws as laws
-from millsim.dem.contact import ANTISYMMETRIC_COLUMNS, N_HIST, TOUCH_NONE
+from millsim.dem.detection import near_wall_particles
 from millsim.dem.events import CollisionEvents
-from millsim.dem.kernels import EV_Z, N_EV, WALL_CYLINDER, WALL_MESH, WALL_PLANE, WALL_POOL_WIDTH, collect_events, \
-    max_overlap_ratio, pair_property_tables
+from millsim.dem.kernels import collect_events, max_overlap_ratio, pair_property_tables
+from millsim.dem.layout import (
+    ANTISYMMETRIC_COLUMNS,
+    EV_Z,
+    G_MESH,
+    H_E_NORMAL,
+    H_E_ROLLING,
+    H_E_TANGENTIAL,
+    K_ANGLE,
+    K_COS,
+    K_SIN,
+    K_SPEED,
+    M_OFFSET,
+    N_EV,
+    N_GEOM,
+    N_HIST,
+    N_KIN,
+    N_META,
+    N_TRI,
+    TOUCH_NONE,
+    WALL_POOL_WIDTH,
+)
 from millsim.dem.materials import ContactModel, Materials
 from millsim.dem.neighbor import bounding_box, build_pairs, map_pairs
 from millsim.dem.pool import PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, empty_pool, imminent_pair_contacts, \
     relayout
-from millsim.dem.state import KINDS, ParticleState
+from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
+from millsim.dem.state import ParticleState
 from millsim.dem.step import STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD, STOP_NAN, STOP_REBUILD, run_block
-from millsim.dem.walls import Cylinder, Plane, TriangleMesh, build_triangle_grid, map_wall_slots, \
-    mesh_feature_activity, mesh_radial_extent, mesh_with_periodic_images, near_wall_particles
+from millsim.dem.structures import Box, ContactTables, Model, PairContacts, Particles, StepBuffers, WallContacts, \
+    WallGeometry, WallLoads
+from millsim.dem.walls import Cylinder, map_wall_slots
 
 
 class SimulationUnstable(RuntimeError):
@@ -115,11 +136,21 @@ class Simulation:
         self._ready = False
         self.time_step = None
         self.skin = None
+        # built at set-up (the first run): the static model, the threads the kernels split into, and the state
+        # structures the kernels change (millsim.dem.structures)
+        self.model = None
+        self.n_threads = None
+        self._pairs = None
+        self._wall_contacts = None
+        self._wall_kin = None
+        self._buffers = None
+        self._walls_r_max = None
 
     # ------------------------------------------------------------------ building
-    def add_particles(self, positions, radii, material, kind="ball", velocities=None, angular_velocities=None,
+    def add_particles(self, positions, radii, material, particle_type=0, velocities=None, angular_velocities=None,
                       component=0, fixed=False, columns=None, overlap_tolerance=None):
-        """Add spheres; returns their persistent ids. Radii in m; ``kind`` "ball" or "rock"; ``columns`` a
+        """Add spheres; returns their persistent ids. Radii in m; ``particle_type`` a number 0-127 that the engine
+        carries for the layers above (which name them); ``component`` a group number likewise; ``columns`` a
         mapping of user-column names to one value per sphere (or one for all), carried by the engine unread.
 
         A new sphere may overlap another by at most ``overlap_tolerance`` of the smaller radius (default
@@ -134,15 +165,15 @@ class Simulation:
             raise InputError(f"radius = {r[bad][0]!r} is invalid (particle {int(np.flatnonzero(bad)[0])}): it must be > 0 (m)")
         mat_index = self.materials.index(material)
         mat = self.materials.materials[material]
-        if kind not in KINDS:
-            raise InputError(f"kind = {kind!r} is invalid: choose one of {sorted(KINDS)}")
+        if not (isinstance(particle_type, (int, np.integer)) and 0 <= particle_type <= 127):
+            raise InputError(f"particle_type = {particle_type!r} is invalid: it must be a whole number in [0, 127]")
         mass = mat.density * 4.0 / 3.0 * math.pi * r**3
         new = ParticleState(
             position=pos.copy(),
             velocity=self._vec(velocities, n, "velocities"),
             angular_velocity=self._vec(angular_velocities, n, "angular_velocities"),
             force=np.zeros((n, 3)), torque=np.zeros((n, 3)), radius=r, mass=mass, inertia=0.4 * mass * r**2,
-            material=np.full(n, mat_index, np.int64), kind=np.full(n, KINDS[kind], np.int8),
+            material=np.full(n, mat_index, np.int64), particle_type=np.full(n, particle_type, np.int8),
             component=np.broadcast_to(np.asarray(component, np.int32), (n,)).copy(),
             fixed=np.broadcast_to(np.asarray(fixed, bool), (n,)).copy(),
             particle_id=np.arange(self._next_id, self._next_id + n, dtype=np.int64),
@@ -155,7 +186,7 @@ class Simulation:
         old_n = len(self.state)
         self.state.append(new)
         if self._ready:
-            self._resize_after_change(np.arange(old_n), len(self.state))
+            self._resize_after_change(np.arange(old_n))
         return new.particle_id.copy()
 
     def remove_particles(self, particle_ids):
@@ -196,12 +227,12 @@ class Simulation:
         st.mass[rows] = dens[st.material[rows]] * 4.0 / 3.0 * math.pi * r**3
         st.inertia[rows] = 0.4 * st.mass[rows] * r**2
         if self._ready:
-            self._resize_after_change(np.arange(len(st)), len(st))
+            self._resize_after_change(np.arange(len(st)))
 
     def add_wall(self, wall):
-        """Add a Plane, Cylinder or TriangleMesh; returns its index (events name walls by it)."""
-        if not isinstance(wall, (Plane, Cylinder, TriangleMesh)):
-            raise InputError(f"add_wall takes a Plane, Cylinder or TriangleMesh, not {type(wall).__name__}")
+        """Add a wall of a registered type (Plane, Cylinder, TriangleMesh); returns its index (events name walls
+        by it)."""
+        wall_type_of(wall)
         self.materials.index(wall.material)
         self.walls.append(wall)
         self._ready = False
@@ -217,7 +248,7 @@ class Simulation:
         else:
             wall.rotation.angular_speed = float(angular_speed)
         if self._ready:
-            self._wall_kin[wall_index, 6] = float(angular_speed)
+            self._wall_kin[wall_index, K_SPEED] = float(angular_speed)
 
     def set_wall_angle(self, wall_index, angle):
         """Turn a wall to ``angle`` (rad) about its axis (a run continued from a snapshot starts where it was)."""
@@ -225,7 +256,7 @@ class Simulation:
             raise InputError(f"angle = {angle!r} is invalid: it must be finite (rad)")
         self.walls[wall_index].rotation.angle = float(angle)
         if self._ready:
-            self._wall_kin[wall_index, 7:10] = (float(angle), math.cos(angle), math.sin(angle))
+            self._wall_kin[wall_index, [K_ANGLE, K_COS, K_SIN]] = (float(angle), math.cos(angle), math.sin(angle))
 
     def wall_rotation(self, wall_index):
         """(unit axis, angular speed in rad/s) of a wall's rotation."""
@@ -236,7 +267,7 @@ class Simulation:
     def wall_angle(self, wall_index):
         """The angle (rad) a wall has turned through about its axis so far."""
         if self._ready:
-            return float(self._wall_kin[wall_index, 7])
+            return float(self._wall_kin[wall_index, K_ANGLE])
         return float(self.walls[wall_index].rotation.angle)
 
     def attach(self, logger, every):
@@ -307,31 +338,15 @@ class Simulation:
         return self._time_step_estimates()[1]
 
     def _time_step_estimates(self):
-        """(recommended, stability bound) in s."""
+        """(recommended, stability bound) in s, from the normal law's entry in the registry."""
         st = self.state
         dens, youngs, poisson = self.materials.property_arrays()
-        used = np.unique(st.material)
-        if self.contact.normal == "hertz":
-            t_r = min(laws.rayleigh_time_step(st.radius[st.material == m].min(), dens[m],
-                                              youngs[m] / (2 * (1 + poisson[m])), poisson[m]) for m in used)
-            return self.time_step_fraction * t_r, t_r
-        # linear laws: shortest contact duration over the used pairs, at the smallest particle
-        gamma, rest, mu, mur, kn = self.materials.tables()
+        _, rest, _, _, kn = self.materials.tables()
         y_eff, _ = pair_property_tables(youngs, poisson)
-        wall_mats = [self.materials.index(w.material) for w in self.walls]
-        t_c = math.inf
-        r_min = st.radius.min()
-        m_min = st.mass.min()
-        for a in used:
-            for b in list(used) + wall_mats:
-                m_eff = m_min / 2 if b in used else m_min
-                r_eff = r_min / 2 if b in used else r_min
-                k = kn[a, b] if kn[a, b] > 0 else laws.hooke_stiffness_from_velocity(
-                    y_eff[a, b], r_eff, m_eff, self.contact.characteristic_velocity)
-                if self.contact.normal == "hysteretic":
-                    k = k / rest[a, b] ** 2
-                t_c = min(t_c, laws.linear_contact_duration(k, m_eff, rest[a, b]))
-        return t_c / 20.0, t_c / 5.0
+        inputs = TimeStepInputs(st.radius, st.mass, st.material, [self.materials.index(w.material) for w in self.walls],
+                                dens, youngs, poisson, rest, kn, y_eff, self.contact.characteristic_velocity,
+                                self.time_step_fraction)
+        return NORMAL_LAWS[self.contact.normal].time_steps(inputs)
 
     def _setup(self):
         st = self.state
@@ -343,87 +358,72 @@ class Simulation:
         if self.requested_time_step is not None:
             if self.requested_time_step > bound:
                 raise InputError(f"time_step = {self.requested_time_step:.4g} s is above the stability bound "
-                                 f"{bound:.4g} s ({'Rayleigh time' if self.contact.normal == 'hertz' else 't_c/5'}); "
+                                 f"{bound:.4g} s ({NORMAL_LAWS[self.contact.normal].bound_name}); "
                                  f"use at most {bound:.4g} s (recommended {recommended:.4g} s)")
             self.time_step = float(self.requested_time_step)
         else:
             self.time_step = float(recommended)
         self.skin = float(self.requested_skin) if self.requested_skin is not None else float(st.radius.min())
         dens, youngs, poisson = self.materials.property_arrays()
-        self._y_eff, self._g_eff = pair_property_tables(youngs, poisson)
-        self._gamma, self._rest, self._mu, self._mur, self._kn = self.materials.tables(self.contact)
-        self._model = self.contact.as_array()
-        self._setup_walls()
-        self._n_threads = numba.get_num_threads()
+        y_eff, g_eff = pair_property_tables(youngs, poisson)
+        gamma, rest, mu, mur, kn = self.materials.tables(self.contact)
+        contact = ContactTables(y_eff, g_eff, gamma, rest, mu, mur, kn, self.contact.as_array())
+        zlo, zhi = self.periodic_z or (0.0, 0.0)
+        box = Box(self.periodic_z is not None, zlo, zhi - zlo)
+        self.model = Model(self.gravity, contact, self._setup_walls(), box)
+        self.n_threads = numba.get_num_threads()
         n = len(st)
-        self._pair_start = np.zeros(n + 1, np.int64)
-        self._pair_j = np.zeros(0, np.int32)
-        # empty pools: no owner yet (row_of_q of length 0), the first rebuild lays them out
-        self._pair_row, self._hist, self._touch, self._pool_free, self._pool_lo, self._pool_n_free = \
-            empty_pool(N_HIST)
-        self._wall_near = np.zeros(0, np.int64)
-        self._wall_slot_wall = np.zeros(0, np.int32)
-        (self._wall_slot_row, self._wall_hist, self._wall_touch, self._wall_pool_free, self._wall_pool_lo,
-         self._wall_pool_n_free) = empty_pool(WALL_POOL_WIDTH, min_free=WALL_POOL_MIN_FREE)
-        self._force_buf = np.zeros((0, 0, 3))
+        # empty pools: no owner yet, the first rebuild lays them out
+        self._pairs = PairContacts(np.zeros(n + 1, np.int64), np.zeros(0, np.int32), *empty_pool(N_HIST),
+                                   np.zeros(2, np.int64), st.position.copy())
+        self._wall_contacts = WallContacts(np.zeros(0, np.int64), np.zeros(0, np.int32),
+                                           *empty_pool(WALL_POOL_WIDTH, min_free=WALL_POOL_MIN_FREE),
+                                           np.zeros(2, np.int64), self.wall_slots)
+        self._buffers = StepBuffers(np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)))
         self._ready = True
         self._rebuild(first=True)
 
     def _setup_walls(self):
-        rows_t, geom, kin, mats, rho = [], [], [], [], []
+        """The walls as the kernels see them (WallGeometry), each packed by its registered type; the walls'
+        kinematics and accumulated loads start afresh."""
+        types, geom, kin, mats, rho = [], [], [], [], []
         mesh_tris, mesh_meta, grid_starts, grid_tris = [], [], [], []
         tri_offset = 0
         grid_offset = 0
         r_max = float(self.state.radius.max())
         self._walls_r_max = r_max  # the largest body the mesh grids and periodic images were built for
         for w in self.walls:
-            g = np.zeros(7)
-            extent = (0.0, 0.0)  # a mesh's nearest and farthest distance from its axis (near-wall test)
-            if isinstance(w, Plane):
-                rows_t.append(WALL_PLANE)
-                g[:3], g[3:6] = w.point, w.normal
-                k = w.rotation.as_row()
-            elif isinstance(w, Cylinder):
-                rows_t.append(WALL_CYLINDER)
-                g[:3], g[3:6], g[6] = w.origin, w.axis, w.radius
-                k = w.rotation.as_row()
-            else:
-                rows_t.append(WALL_MESH)
-                tri = w.triangles()
-                if self.periodic_z is not None:
-                    tri = mesh_with_periodic_images(tri, *self.periodic_z, margin=2.0 * r_max)
-                tri = np.hstack([tri, mesh_feature_activity(tri)])  # columns 12-17: contactable edges, vertices
-                meta, start, tris = build_triangle_grid(tri, reach=1.01 * r_max, cell_size=max(2.0 * r_max, 1e-6))
-                meta[7] = grid_offset
-                g[0] = len(mesh_meta)
+            kind = wall_type_of(w)
+            packed = kind.pack(w, self.periodic_z, r_max)
+            if packed.triangles is not None:
+                meta, start, tris = packed.grid
+                meta[M_OFFSET] = grid_offset
+                packed.geom[G_MESH] = len(mesh_meta)
                 mesh_meta.append(meta)
-                mesh_tris.append(tri)
+                mesh_tris.append(packed.triangles)
                 grid_starts.append(start)
                 grid_tris.append(tris + tri_offset)
-                tri_offset += len(tri)
+                tri_offset += len(packed.triangles)
                 grid_offset += start.size
-                k = w.rotation.as_row()
-                extent = mesh_radial_extent(tri, k[:3], k[3:6])
-            geom.append(g)
-            rho.append(extent)
-            kin.append(k)
+            types.append(kind.code)
+            geom.append(packed.geom)
+            rho.append(packed.radial_extent)
+            kin.append(packed.kinematics)
             mats.append(self.materials.index(w.material))
-        self._wall_type = np.array(rows_t, np.int64)
-        self._wall_geom = np.array(geom).reshape(-1, 7)
-        self._wall_kin = np.array(kin).reshape(-1, 10)
-        self._wall_material = np.array(mats, np.int64)
-        self._wall_rho = np.array(rho, float).reshape(-1, 2)
-        self._mesh_tri = np.vstack(mesh_tris) if mesh_tris else np.zeros((1, 18))
-        self._mesh_tri_start = np.zeros(1, np.int64)
-        self._mesh_meta = np.vstack(mesh_meta) if mesh_meta else np.zeros((1, 8))
-        self._mesh_grid_start = np.concatenate(grid_starts) if grid_starts else np.zeros(2, np.int64)
-        self._mesh_grid_tris = np.concatenate(grid_tris) if grid_tris else np.zeros(1, np.int64)
+        self._wall_kin = np.array(kin).reshape(-1, N_KIN)
         nw = len(self.walls)
         self.wall_force = np.zeros((nw, 3))
         self.wall_torque = np.zeros((nw, 3))
         self.wall_impulse = np.zeros((nw, 3))
         self.wall_angular_impulse = np.zeros((nw, 3))
         self.wall_work = np.zeros(nw)
+        return WallGeometry(
+            np.array(types, np.int64), np.array(geom).reshape(-1, N_GEOM), np.array(mats, np.int64),
+            np.array(rho, float).reshape(-1, 2),
+            np.vstack(mesh_tris) if mesh_tris else np.zeros((1, N_TRI)),
+            np.vstack(mesh_meta) if mesh_meta else np.zeros((1, N_META)),
+            np.concatenate(grid_starts) if grid_starts else np.zeros(2, np.int64),
+            np.concatenate(grid_tris) if grid_tris else np.zeros(1, np.int64))
 
     # ------------------------------------------------------------------ neighbour list and reordering
     def _rebuild(self, first=False):
@@ -439,51 +439,47 @@ class Simulation:
             new_index = np.arange(n, dtype=np.int64)
         self._pending_index = None
         # pairs: the new list takes the contacts of the old one, the pool is laid out again per chunk
+        old = self._pairs
         start, pj = build_pairs(st.position, st.radius, self.skin, self.periodic_z is not None, zlo, zhi,
                                 self._expected_pairs(new_index))
-        src, flip = map_pairs(self._pair_start, self._pair_j, self._pair_row, new_index, start, pj)
-        chunks = _balanced_chunks(start, self._n_threads)
+        src, flip = map_pairs(old.start, old.j, old.row, new_index, start, pj)
+        chunks = _balanced_chunks(start, self.n_threads)
         # free rows for the pairs that may start touching within a step or two (a bed placed
         # touching starts them all at once); later contacts start a few at a time
         imminent = imminent_pair_contacts(st.position, st.radius, start, pj, src, chunks, 0.01 * self.skin,
                                           self.periodic_z is not None, zhi - zlo)
-        (self._pair_row, self._hist, self._touch, self._pool_free, self._pool_lo,
-         self._pool_n_free) = relayout(src, flip, start[chunks], self._hist, self._touch, ANTISYMMETRIC_COLUMNS,
-                                       imminent, PAIR_POOL_MIN_FREE)
-        self._pair_start, self._pair_j, self._pair_chunks = start, pj, chunks
+        pool = relayout(src, flip, start[chunks], old.hist, old.touch, ANTISYMMETRIC_COLUMNS, imminent,
+                        PAIR_POOL_MIN_FREE)
+        self._pairs = PairContacts(start, pj, *pool, chunks, st.position.copy())
         # walls: only particles that can reach a wall before the next rebuild get slots
+        old = self._wall_contacts
         ns = self.wall_slots
-        near = near_wall_particles(st.position, st.radius, self.skin, self._wall_type, self._wall_geom,
-                                   self._wall_kin, self._wall_rho)
+        near = near_wall_particles(st.position, st.radius, self.skin, self.model.walls, self._wall_kin)
         near_pos = np.full(n, -1, np.int64)
         near_pos[near] = np.arange(near.size)
         src = np.full(near.size * ns, -1, np.int64)
         slot_wall = np.full(near.size * ns, -1, np.int32)
-        self.wall_contacts_lost += map_wall_slots(self._wall_near, self._wall_slot_wall, self._wall_slot_row,
-                                                  new_index, near_pos, ns, src, slot_wall)
-        n_chunks = max(1, min(near.size, 8 * self._n_threads))
-        self._wall_chunks = np.linspace(0, near.size, n_chunks + 1).astype(np.int64)
+        self.wall_contacts_lost += map_wall_slots(old.near, old.slot_wall, old.slot_row, new_index, near_pos, ns,
+                                                  src, slot_wall)
+        n_chunks = max(1, min(near.size, 8 * self.n_threads))
+        wall_chunks = np.linspace(0, near.size, n_chunks + 1).astype(np.int64)
         # a free row per near particle besides: a bed landing on a floor starts all its wall contacts at once
-        (self._wall_slot_row, self._wall_hist, self._wall_touch, self._wall_pool_free, self._wall_pool_lo,
-         self._wall_pool_n_free) = relayout(src, np.zeros(src.size, np.int8), self._wall_chunks * ns, self._wall_hist,
-                                            self._wall_touch, np.zeros(0, np.int64),
-                                            np.diff(self._wall_chunks), WALL_POOL_MIN_FREE)
-        self._wall_near, self._wall_slot_wall = near, slot_wall
-        self._pos_ref = st.position.copy()
+        pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
+                        np.diff(wall_chunks), WALL_POOL_MIN_FREE)
+        self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns)
         nb = chunks.size - 1
-        if self._force_buf.shape != (nb, n, 3):
-            self._force_buf = np.zeros((nb, n, 3))
-            self._torque_buf = np.zeros((nb, n, 3))
+        force, torque = self._buffers.force, self._buffers.torque
+        if force.shape != (nb, n, 3):
+            force, torque = np.zeros((nb, n, 3)), np.zeros((nb, n, 3))
         nw = max(len(self.walls), 1)
-        self._wall_force_buf = np.zeros((n_chunks, nw, 3))
-        self._wall_torque_buf = np.zeros((n_chunks, nw, 3))
+        self._buffers = StepBuffers(force, torque, np.zeros((n_chunks, nw, 3)), np.zeros((n_chunks, nw, 3)))
         self.n_rebuilds += 1
 
     def _expected_pairs(self, new_index):
         """Each particle's pairs in the last list, in the new order (the mean for new particles): they
         size the one-pass search. None before the first list."""
-        old_counts = np.diff(self._pair_start)
-        if old_counts.size == 0 or self._pair_j.size == 0 or old_counts.size != new_index.size:
+        old_counts = np.diff(self._pairs.start)
+        if old_counts.size == 0 or self._pairs.j.size == 0 or old_counts.size != new_index.size:
             return None
         expected = np.full(len(self.state), old_counts.mean())
         kept = new_index >= 0
@@ -516,7 +512,7 @@ class Simulation:
             if rebuild:
                 self._rebuild()
 
-    def _resize_after_change(self, old_index, n_new):
+    def _resize_after_change(self, old_index):
         """After particles were added or resized in a set-up simulation: a smaller body lowers the time step (an
         explicit ``time_step`` stays, and is checked at the next run), a larger one widens the walls' search
         reach (their accumulated force, torque and work carried over), and the neighbour list is rebuilt with
@@ -527,9 +523,9 @@ class Simulation:
             self.time_step = min(self.time_step, float(self._time_step_estimates()[0]))
         if float(self.state.radius.max()) > self._walls_r_max:
             kept = (self.wall_force, self.wall_torque, self.wall_impulse, self.wall_angular_impulse, self.wall_work)
-            turning = self._wall_kin[:, 6:10].copy()  # speed, angle, cos, sin: the walls turn on where they were
-            self._setup_walls()
-            self._wall_kin[:, 6:10] = turning
+            turning = self._wall_kin[:, K_SPEED:].copy()  # speed, angle, cos, sin: the walls turn on where they were
+            self.model = self.model._replace(walls=self._setup_walls())
+            self._wall_kin[:, K_SPEED:] = turning
             (self.wall_force, self.wall_torque, self.wall_impulse, self.wall_angular_impulse, self.wall_work) = kept
         self._rebuild()
 
@@ -562,27 +558,21 @@ class Simulation:
 
     def _advance(self, n_steps):
         st = self.state
-        zlo, zhi = self.periodic_z or (0.0, 0.0)
         done_total = 0
         overflow = np.zeros(3, np.int64)
         # the step leaves the per-chunk force buffers zero (finish_step); a state restored from elsewhere
         # (an older checkpoint) may not have, so they are cleared once per call, not per step
-        self._force_buf.fill(0.0)
-        self._torque_buf.fill(0.0)
+        self._buffers.force.fill(0.0)
+        self._buffers.torque.fill(0.0)
         while done_total < n_steps:
-            done, reason, n_ev = run_block(
-                n_steps - done_total, self.step, self.time_step, self.time, self.skin, self.gravity, st.position,
-                st.velocity, st.angular_velocity, st.force, st.torque, st.radius, st.mass, st.inertia, st.material,
-                st.fixed, st.particle_id, self._pos_ref, self._pair_start, self._pair_j, self._pair_row, self._hist,
-                self._touch, self._pool_free, self._pool_lo, self._pool_n_free, self._wall_type, self._wall_geom,
-                self._wall_kin, self._wall_material, self._mesh_tri, self._mesh_tri_start, self._mesh_meta,
-                self._mesh_grid_start, self._mesh_grid_tris, self._wall_near, self._wall_slot_wall,
-                self._wall_slot_row, self._wall_hist, self._wall_touch, self._wall_pool_free, self._wall_pool_lo,
-                self._wall_pool_n_free, self.wall_slots,
-                self._y_eff, self._g_eff, self._gamma, self._rest, self._mu, self._mur, self._kn, self._model,
-                self.periodic_z is not None, zlo, zhi - zlo, self._pair_chunks, self._wall_chunks, self._force_buf,
-                self._torque_buf, self._wall_force_buf, self._wall_torque_buf, self.wall_force, self.wall_torque,
-                self.wall_impulse, self.wall_angular_impulse, self.wall_work, self._event_buffer, 0, overflow)
+            # the particle arrays are replaced by sorting and removal, so their view is taken per block
+            particles = Particles(st.position, st.velocity, st.angular_velocity, st.force, st.torque, st.radius,
+                                  st.mass, st.inertia, st.material, st.fixed, st.particle_id)
+            loads = WallLoads(self._wall_kin, self.wall_force, self.wall_torque, self.wall_impulse,
+                              self.wall_angular_impulse, self.wall_work)
+            done, reason, n_ev = run_block(n_steps - done_total, self.time_step, self.time, self.skin, self.model,
+                                           particles, self._pairs, self._wall_contacts, loads, self._buffers,
+                                           self._event_buffer, 0, overflow)
             done_total += done
             self.step += done
             self.time += done * self.time_step
@@ -608,11 +598,7 @@ class Simulation:
 
     def _flush_pending_events(self):
         while True:
-            k = collect_events(self._pair_start, self._pair_j, self._pair_row, self._hist, self._touch,
-                               self._pool_free, self._pool_lo, self._pool_n_free, self._pair_chunks, self._wall_near,
-                               self._wall_slot_wall, self._wall_slot_row, self._wall_hist, self._wall_touch,
-                               self._wall_pool_free, self._wall_pool_lo, self._wall_pool_n_free, self._wall_chunks,
-                               self.wall_slots, self.state.particle_id, self.state.mass, self.time,
+            k = collect_events(self._pairs, self._wall_contacts, self.state.particle_id, self.state.mass, self.time,
                                self._event_buffer)
             if k:
                 self._emit(self._event_buffer[:k])
@@ -624,7 +610,7 @@ class Simulation:
         if not (np.all(np.isfinite(st.position)) and np.all(np.isfinite(st.velocity))):
             raise SimulationUnstable(self._instability_message("a position or velocity became NaN"))
         zlo, zhi = self.periodic_z or (0.0, 0.0)
-        worst = max_overlap_ratio(st.position, st.radius, self._pair_start, self._pair_j,
+        worst = max_overlap_ratio(st.position, st.radius, self._pairs.start, self._pairs.j,
                                   self.periodic_z is not None, zhi - zlo)
         if worst > self.max_overlap_fraction:
             raise SimulationUnstable(self._instability_message(
@@ -650,23 +636,32 @@ class Simulation:
 
     def contact_work_in_progress(self):
         """Energy (J) dissipated or stored so far by contacts that have not ended (not yet events)."""
-        from millsim.dem.contact import H_E_NORMAL, H_E_ROLLING, H_E_TANGENTIAL
-
         if not self._ready:
             return 0.0
         cols = [H_E_NORMAL, H_E_TANGENTIAL, H_E_ROLLING]
-        active = self._touch != TOUCH_NONE
-        w_active = self._wall_touch != TOUCH_NONE
-        return float(self._hist[active][:, cols].sum() + self._wall_hist[w_active][:, cols].sum())
+        pairs, walls = self._pairs, self._wall_contacts
+        return float(pairs.hist[pairs.touch != TOUCH_NONE][:, cols].sum()
+                     + walls.hist[walls.touch != TOUCH_NONE][:, cols].sum())
 
     def n_contacts(self):
-        return int(np.count_nonzero(self._touch)) + int(np.count_nonzero(self._wall_touch))
+        return int(np.count_nonzero(self._pairs.touch)) + int(np.count_nonzero(self._wall_contacts.touch))
+
+    def max_overlap(self):
+        """Largest pair overlap now, as a fraction of the smaller radius (0 before the first step)."""
+        if not self._ready:
+            return 0.0
+        zlo, zhi = self.periodic_z or (0.0, 0.0)
+        return float(max_overlap_ratio(self.state.position, self.state.radius, self._pairs.start, self._pairs.j,
+                                       self.periodic_z is not None, zhi - zlo))
+
+    def near_wall_count(self):
+        """Particles listed as able to reach a wall before the next neighbour rebuild."""
+        return int(self._wall_contacts.near.size) if self._ready else 0
 
     def memory_bytes(self):
         """Bytes held in particle, neighbour, history and buffer arrays."""
-        arrays = [self._pair_start, self._pair_j, self._pair_row, self._hist, self._touch, self._pool_free,
-                  self._wall_near, self._wall_slot_wall, self._wall_slot_row, self._wall_hist, self._wall_touch,
-                  self._wall_pool_free, self._force_buf, self._torque_buf, self._pos_ref]
+        arrays = [a for a in (*self._pairs, *self._wall_contacts, self._buffers.force, self._buffers.torque)
+                  if isinstance(a, np.ndarray)]
         return self.state.nbytes() + sum(a.nbytes for a in arrays)
 
 

@@ -6,11 +6,6 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-BALL = 0
-ROCK = 1
-KINDS = {"ball": BALL, "rock": ROCK}
-
-
 def _empty(shape, dtype=float):
     return np.zeros(shape, dtype=dtype)
 
@@ -28,8 +23,8 @@ class ParticleState:
     mass: np.ndarray  # (N,) kg
     inertia: np.ndarray  # (N,) kg m2 (solid sphere 2/5 m R^2)
     material: np.ndarray  # (N,) material index
-    kind: np.ndarray  # (N,) BALL or ROCK
-    component: np.ndarray  # (N,) component id (an ore type, for the layers above)
+    particle_type: np.ndarray  # (N,) int8 type number; the layers above name the types (millsim.bodies)
+    component: np.ndarray  # (N,) int32 group number, for the layers above (an ore type)
     fixed: np.ndarray  # (N,) bool: not integrated
     particle_id: np.ndarray  # (N,) int64
     # user columns: name -> (N,) array that the engine carries along (reordering, removal, checkpoints) and never

@@ -18,6 +18,7 @@ from millsim.dem.kernels import (
     pair_forces,
     wall_forces,
 )
+from millsim.dem.layout import K_ANGLE, K_AXIS, K_COS, K_SIN, K_SPEED
 from millsim.dem.pool import PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, pool_low
 
 ENDED_LIST_CAPACITY = 256  # ended contacts listed per chunk and step before the full scan takes over ...
@@ -39,54 +40,60 @@ STOP_FLUSH_AND_REBUILD = 4
 
 
 @njit(cache=True)
-def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, torque, radius, mass, inertia,
-              material, fixed, particle_id, pos_ref, pair_start, pair_j, pair_row, hist, touch, pool_free, pool_lo,
-              pool_n_free, wall_type, wall_geom, wall_kin, wall_material, mesh_tri, mesh_tri_start, mesh_grid_meta,
-              mesh_grid_start, mesh_grid_tris, wall_near, wall_slot_wall, wall_slot_row, wall_hist, wall_touch,
-              wall_pool_free, wall_pool_lo, wall_pool_n_free, n_slots, y_eff, g_eff, gamma, rest, mu, mur, kn, model,
-              periodic_z, zlo, lz, pair_chunks, wall_chunks, force_buf, torque_buf, wall_force_buf, wall_torque_buf,
-              wall_force, wall_torque, wall_impulse, wall_angular_impulse, wall_work, events, n_events, overflow):
+def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads, buffers, events, n_events, overflow):
     """Advance up to ``n_steps``; returns (steps done, stop reason, events now in the buffer).
 
-    Accumulates per wall: force and torque of the last step, their time integrals (impulse and
-    angular impulse about the wall's origin) and the work the wall's rotation did (torque . Omega dt).
-    ``overflow``: [wall contacts dropped (no slot or pool row), pair contacts dropped (no pool row),
-    steps whose ended contacts overflowed their lists and were collected by the full scan].
-    A history pool running low ends the block with a rebuild, which lays it out with fresh headroom.
+    ``model``: the Model (laws and tables, walls, box, gravity); ``particles``, ``pairs`` (the neighbour
+    list and its history pool), ``contacts`` (the wall-contact slots and theirs), ``loads`` (the walls'
+    kinematics and the loads on them), ``buffers``: millsim.dem.structures. Accumulates per wall: force
+    and torque of the last step, their time integrals (impulse and angular impulse about the wall's
+    origin) and the work the wall's rotation did (torque . Omega dt). ``overflow``: [wall contacts
+    dropped (no slot or pool row), pair contacts dropped (no pool row), steps whose ended contacts
+    overflowed their lists and were collected by the full scan]. A history pool running low ends the
+    block with a rebuild, which lays it out with fresh headroom.
+
+    Each step: the walls turn to the new time; pair forces, then wall forces (into the first pair
+    buffer), summed per wall; ended contacts become events (before the velocities change); then the
+    second half-kick and, unless the block ends, the first half of the next step.
     """
     if n_steps <= 0:
         return 0, STOP_DONE, n_events
+    pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
+    force, torque, mass, inertia = particles.force, particles.torque, particles.mass, particles.inertia
+    fixed, particle_id = particles.fixed, particles.particle_id
+    pos_ref, gravity = pairs.reference_position, model.gravity
+    force_buf, torque_buf = buffers.force, buffers.torque
+    wall_force_buf, wall_torque_buf = buffers.wall_force, buffers.wall_torque
+    wall_kin, wall_force, wall_torque, wall_work = loads.kinematics, loads.force, loads.torque, loads.work
+    wall_impulse, wall_angular_impulse = loads.impulse, loads.angular_impulse
     half_skin_sq = 0.25 * skin * skin
-    n_walls = wall_type.size
-    pair_ended = np.zeros(pair_chunks.size - 1, np.int64)
-    wall_ended = np.zeros(wall_chunks.size - 1, np.int64)
-    pair_cap = ended_list_capacity(pos.shape[0], pair_chunks.size - 1)
-    wall_cap = ended_list_capacity(wall_near.size, wall_chunks.size - 1)
-    pair_ended_rows = np.zeros((pair_chunks.size - 1, pair_cap, 2), np.int64)
-    wall_ended_rows = np.zeros((wall_chunks.size - 1, wall_cap, 2), np.int64)
-    wall_over = np.zeros(wall_chunks.size - 1, np.int64)
-    pair_dropped = np.zeros(pair_chunks.size - 1, np.int64)
+    n_walls = model.walls.type.size
+    n_pair_chunks = pairs.chunks.size - 1
+    n_wall_chunks = contacts.chunks.size - 1
+    pair_ended = np.zeros(n_pair_chunks, np.int64)
+    wall_ended = np.zeros(n_wall_chunks, np.int64)
+    pair_cap = ended_list_capacity(pos.shape[0], n_pair_chunks)
+    wall_cap = ended_list_capacity(contacts.near.size, n_wall_chunks)
+    pair_ended_rows = np.zeros((n_pair_chunks, pair_cap, 2), np.int64)
+    wall_ended_rows = np.zeros((n_wall_chunks, wall_cap, 2), np.int64)
+    wall_over = np.zeros(n_wall_chunks, np.int64)
+    pair_dropped = np.zeros(n_pair_chunks, np.int64)
     max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref)
     for s in range(n_steps):
         time = time0 + (s + 1) * dt
         # advance wall angles to the new time
         for w in range(n_walls):
-            wall_kin[w, 7] += wall_kin[w, 6] * dt
-            wall_kin[w, 8] = math.cos(wall_kin[w, 7])
-            wall_kin[w, 9] = math.sin(wall_kin[w, 7])
-        pair_forces(pos, vel, omega, radius, mass, material, pair_start, pair_j, pair_row, hist, touch, pool_free,
-                    pool_lo, pool_n_free, y_eff, g_eff, gamma, rest, mu, mur, kn, model, dt, time, periodic_z, lz,
-                    pair_chunks, force_buf, torque_buf, pair_ended, pair_ended_rows, pair_dropped)
+            wall_kin[w, K_ANGLE] += wall_kin[w, K_SPEED] * dt
+            wall_kin[w, K_COS] = math.cos(wall_kin[w, K_ANGLE])
+            wall_kin[w, K_SIN] = math.sin(wall_kin[w, K_ANGLE])
+        pair_forces(particles, pairs, model.contact, model.box, dt, time, force_buf, torque_buf, pair_ended,
+                    pair_ended_rows, pair_dropped)
         overflow[1] += pair_dropped.sum()
         if n_walls > 0:
             # into the first pair buffer: the pair kernel is done with it, and each near particle is
             # visited by one wall chunk only
-            wall_forces(pos, vel, omega, radius, mass, material, wall_type, wall_geom, wall_kin, wall_material,
-                        mesh_tri, mesh_tri_start, mesh_grid_meta, mesh_grid_start, mesh_grid_tris, wall_near,
-                        wall_slot_wall, wall_slot_row, wall_hist, wall_touch, wall_pool_free, wall_pool_lo,
-                        wall_pool_n_free, n_slots, y_eff, g_eff, gamma, rest, mu, mur, kn, model, dt, time, periodic_z,
-                        zlo, lz, wall_chunks, force_buf[0], torque_buf[0], wall_force_buf, wall_torque_buf,
-                        wall_ended, wall_over, wall_ended_rows)
+            wall_forces(particles, model.walls, wall_kin, contacts, model.contact, model.box, dt, time, force_buf[0],
+                        torque_buf[0], wall_force_buf, wall_torque_buf, wall_ended, wall_over, wall_ended_rows)
             for w in range(n_walls):
                 for a in range(3):
                     f = 0.0
@@ -98,22 +105,17 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
                     wall_torque[w, a] = t
                     wall_impulse[w, a] += f * dt
                     wall_angular_impulse[w, a] += t * dt
-                om = wall_kin[w, 6]
-                wall_work[w] += om * (wall_torque[w, 0] * wall_kin[w, 3] + wall_torque[w, 1] * wall_kin[w, 4]
-                                      + wall_torque[w, 2] * wall_kin[w, 5]) * dt
+                om = wall_kin[w, K_SPEED]
+                wall_work[w] += om * (wall_torque[w, 0] * wall_kin[w, K_AXIS] + wall_torque[w, 1] * wall_kin[w, K_AXIS + 1]
+                                      + wall_torque[w, 2] * wall_kin[w, K_AXIS + 2]) * dt
             overflow[0] += wall_over.sum()
         # events need only the contact histories, so they are collected before the velocities change
         if pair_ended.sum() + wall_ended.sum() > 0:
-            k = collect_listed_events(pair_j, pair_row, hist, touch, pool_free, pool_lo, pool_n_free, pair_ended,
-                                      pair_ended_rows, wall_slot_wall, wall_slot_row, wall_hist, wall_touch,
-                                      wall_pool_free, wall_pool_lo, wall_pool_n_free, wall_ended, wall_ended_rows,
+            k = collect_listed_events(pairs, pair_ended, pair_ended_rows, contacts, wall_ended, wall_ended_rows,
                                       particle_id, mass, time, events[n_events:])
             if k < 0:
                 overflow[2] += 1
-                k = collect_events(pair_start, pair_j, pair_row, hist, touch, pool_free, pool_lo, pool_n_free,
-                                   pair_chunks, wall_near, wall_slot_wall, wall_slot_row, wall_hist, wall_touch,
-                                   wall_pool_free, wall_pool_lo, wall_pool_n_free, wall_chunks, n_slots, particle_id,
-                                   mass, time, events[n_events:])
+                k = collect_events(pairs, contacts, particle_id, mass, time, events[n_events:])
             n_events += min(k, events.shape[0] - n_events)
         else:
             k = 0
@@ -126,8 +128,8 @@ def run_block(n_steps, step0, dt, time0, skin, gravity, pos, vel, omega, force, 
         reason = -1
         if not math.isfinite(max_d2):
             reason = STOP_NAN
-        elif (max_d2 > half_skin_sq or pool_low(pool_n_free, PAIR_POOL_MIN_FREE)
-              or pool_low(wall_pool_n_free, WALL_POOL_MIN_FREE)):
+        elif (max_d2 > half_skin_sq or pool_low(pairs.pool_n_free, PAIR_POOL_MIN_FREE)
+              or pool_low(contacts.pool_n_free, WALL_POOL_MIN_FREE)):
             # a rebuild is never skipped, even when the event buffer filled in the same step
             reason = STOP_FLUSH_AND_REBUILD if full else STOP_REBUILD
         elif full:

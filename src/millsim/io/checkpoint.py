@@ -14,7 +14,7 @@ from pathlib import Path
 from millsim._validation import InputError
 from millsim.io.atomic import atomic_path
 
-FORMAT = 2  # 2: the pickled object is a millsim.run.MillRun
+FORMAT = 3  # 3: a millsim.run.MillRun whose engine keeps its model and state in named structures
 
 
 def write_checkpoint(path, obj, version):

@@ -58,7 +58,7 @@ class VTKFrameWriter:
         vel = st.velocity
         data = dict(radius=np.ascontiguousarray(st.radius), speed=np.linalg.norm(vel, axis=1),
                     velocity=tuple(np.ascontiguousarray(vel[:, a]) for a in range(3)),
-                    kind=st.kind.astype(np.float64), component=st.component.astype(np.float64),
+                    kind=st.particle_type.astype(np.float64), component=st.component.astype(np.float64),
                     particle_id=st.particle_id.astype(np.float64))
         stem = f"particles_{k:05d}"
         pointsToVTK(str(self.folder / stem), np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]),

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.pbm.mill import initial_holdup, pbm_from_case
+from millsim.bodies import BALL, ROCK
+from millsim.pbm.mill import pbm_from_case
 from millsim.pbm.model import PbmTrajectory
 from millsim.pbm.result import PbmResult
 
@@ -44,10 +45,9 @@ class CycleStage:
 
 def rock_mass_by_class(mill_run, grid, length_scale):
     """Mass (kg, scaled to the whole mill) of the DEM's rocks in each of the grid's size classes."""
-    from millsim.dem.state import KINDS
 
     st = mill_run.simulation.state
-    rock = st.kind == KINDS["rock"]
+    rock = st.particle_type == ROCK
     d_mm = 2e3 * st.radius[rock]
     out = np.zeros(grid.n_sizes)
     if d_mm.size:
@@ -105,10 +105,9 @@ def rebuild_rock_charge(mill_run, grid, target_kg, length_scale, material, densi
     in free space. New diameters are drawn log-uniformly inside their class.
     Returns the counts (resized, removed, added).
     """
-    from millsim.dem.state import KINDS
 
     st = mill_run.simulation.state
-    rock_rows = np.nonzero(st.kind == KINDS["rock"])[0]
+    rock_rows = np.nonzero(st.particle_type == ROCK)[0]
     ids = st.particle_id[rock_rows]
     d_mm = 2e3 * st.radius[rock_rows]
     mass = st.mass[rock_rows]
@@ -222,13 +221,12 @@ class GrindingCycle:
 
             (self.output / "dem_runs").mkdir(parents=True, exist_ok=True)
             write_spectra_netcdf(result.spectra, self.output / "dem_runs" / f"spectra_{k:02d}.nc")
-        from millsim.dem.state import KINDS
-
+    
         st = self.mill_run.simulation.state
         pb = pbm_from_case(self.case, self.spectra)
         stage = CycleStage(k, self.mill_time_s, float(result.summary.net_power_kw),
                            rock_mass_by_class(self.mill_run, pb.grid, self.length_scale).tolist(),
-                           int(np.sum(st.kind == KINDS["rock"])), int(np.sum(st.kind == KINDS["ball"])))
+                           int(np.sum(st.particle_type == ROCK)), int(np.sum(st.particle_type == BALL)))
         self.stages.append(stage)
         return pb
 

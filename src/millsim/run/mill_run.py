@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from millsim._validation import InputError
+from millsim.bodies import BALL, body_type
 from millsim.run.observers import RunObserver
 from millsim.run.protocol import Hold, Record, Tail, default_protocol, time_step
 from millsim.run.result import ChargeSnapshot, RunResult, RunSummary
@@ -235,7 +236,7 @@ class MillRun:
         if resize is not None:
             sim.resize_particles(ids, d_new / 2)
         if add is not None:
-            sim.add_particles(pos, d / 2, add["material"], kind=add.get("kind", "rock"),
+            sim.add_particles(pos, d / 2, add["material"], particle_type=body_type(add.get("kind", "rock"), "add.kind"),
                               velocities=add.get("velocities"))
         self.model.update_fillings()
 
@@ -278,7 +279,7 @@ class MillRun:
         sim = model.sim
         for (material, kind) in dict.fromkeys(zip(data["material"], data["kind"])):
             sel = (data["material"] == material) & (data["kind"] == kind)
-            sim.add_particles(data["position"][sel], data["radius"][sel], material, kind=kind,
+            sim.add_particles(data["position"][sel], data["radius"][sel], material, particle_type=body_type(kind),
                               velocities=data["velocity"][sel], angular_velocities=data["angular_velocity"][sel],
                               columns={k: v[sel] for k, v in data["columns"].items()},
                               overlap_tolerance=sim.max_overlap_fraction)
@@ -336,7 +337,6 @@ class MillRun:
                              self.output / "timeseries.nc")
 
     def _make_result(self):
-        from millsim.dem.state import KINDS
         from millsim.mill.charge_motion import steady_state_time
         from millsim.models.cross_checks import empirical_power_checks
         from millsim.spectra import spectra_summary
@@ -368,7 +368,7 @@ class MillRun:
         cx, cy = shape.com / max(shape.n_snapshots, 1)
         checks = empirical_power_checks(
             case, model.ball_filling, model.ore_filling, charge_mass_kg=float(st.mass.sum()) * scale,
-            ball_mass_kg=float(st.mass[st.kind == KINDS["ball"]].sum()) * scale,
+            ball_mass_kg=float(st.mass[st.particle_type == BALL].sum()) * scale,
             com_angle_deg=math.degrees(math.atan2(cx, -cy)), dem_kw=net_kw)
         drive_kw = None
         if case.drive.losses:
@@ -395,7 +395,7 @@ class MillRun:
                                        for k, v in headline["contact_classes"].items()},
             E80_total_j={k: v["E80_total_j"] for k, v in headline["contact_classes"].items()},
             model_cross_checks=checks, drive_input_power_kw=drive_kw)
-        snapshot = ChargeSnapshot(sim.time, st.position.copy(), st.velocity.copy(), st.radius.copy(), st.kind.copy(),
+        snapshot = ChargeSnapshot(sim.time, st.position.copy(), st.velocity.copy(), st.radius.copy(), st.particle_type.copy(),
                                   sim.wall_angle(model.drum_walls[0]))
         return RunResult(case=case, summary=summary, power=power.to_dataset(self._attrs()), spectra=spectra,
                          velocity_field=self.velocity.to_dataset(self._attrs()), snapshot=snapshot,

@@ -33,19 +33,18 @@ def write_snapshot(path, run):
     import h5py
 
     import millsim
-    from millsim.dem.state import KINDS
+    from millsim.bodies import BODY_NAMES
 
     sim = run.simulation
     st = sim.state
     names = np.array(list(sim.materials.materials), dtype=object)
-    kinds = {v: k for k, v in KINDS.items()}
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         for name in ("position", "velocity", "angular_velocity", "radius", "mass", "particle_id"):
             f.create_dataset(name, data=getattr(st, name))
         f.create_dataset("material", data=names[st.material].astype("S"))
         for name, values in st.columns.items():
             f.create_dataset(f"columns/{name}", data=values)
-        f.create_dataset("kind", data=np.array([kinds[int(k)] for k in st.kind], dtype="S"))
+        f.create_dataset("kind", data=np.array([BODY_NAMES[int(k)] for k in st.particle_type], dtype="S"))
         f.create_dataset("wall_angle", data=np.array([sim.wall_angle(w) for w in range(len(sim.walls))]))
         f.create_dataset("wall_angular_speed", data=np.array([sim.wall_rotation(w)[1] for w in range(len(sim.walls))]))
         f.attrs.update(time_s=float(sim.time), case=run.case.name, geometry_hash=geometry_hash(run.case),

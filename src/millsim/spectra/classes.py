@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.dem.state import BALL, ROCK
+from millsim.bodies import BALL
 
 CONTACT_CLASSES = ("ball-ball", "ball-rock", "rock-rock", "ball-liner", "rock-liner", "ball-end", "rock-end")
 BALL_BALL, BALL_ROCK, ROCK_ROCK, BALL_LINER, ROCK_LINER, BALL_END, ROCK_END = range(7)

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from millsim._validation import InputError, require_positive, require_range
+from millsim.bodies import BALL, ROCK
 from millsim.spectra.batcher import MixingSampler, SpectraBatcher, default_size_classes, work_on_charge
 from millsim.spectra.classes import COLLISION_ENERGY_BINS, SPECIFIC_ENERGY_BINS
 from millsim.spectra.mixing import unsuccessful_collisions
@@ -102,7 +103,7 @@ class SpectraRecorder:
         if self._store is not None:
             self._store.add_records(rec)
         if self._capture_logger is not None:
-            bb = (rec["kind_i"] == 0) & (rec["kind_j"] == 0)
+            bb = (rec["kind_i"] == BALL) & (rec["kind_j"] == BALL)
             if np.any(bb):
                 self._pending_ball_ball.append(rec[bb][["i", "j"]])
 
@@ -116,7 +117,7 @@ class SpectraRecorder:
         lookup[st.particle_id] = np.arange(len(st))
         i = lookup[ids["i"].astype(np.int64)]
         j = lookup[ids["j"].astype(np.int64)]
-        rocks = st.kind == 1
+        rocks = st.particle_type == ROCK
         unsuccessful = unsuccessful_collisions(np.c_[st.position[i], st.radius[i]], np.c_[st.position[j], st.radius[j]],
                                                st.position[rocks], st.radius[rocks], self.gap_fraction, sim.periodic_z)
         self._bb[0] += unsuccessful.size
@@ -131,7 +132,7 @@ class SpectraRecorder:
         closing = self.batcher.closes_next
         if closing and self._capture_logger is not None:
             self._check_captures(sim)
-        if self.batcher.add_sample(2.0 * st.radius, st.mass, st.kind, st.component, st.position, self._mark):
+        if self.batcher.add_sample(2.0 * st.radius, st.mass, st.particle_type, st.component, st.position, self._mark):
             self._unsuccessful.append(tuple(self._bb))
             self._bb = [0, 0]
 

@@ -49,8 +49,8 @@ def make_records(rows, state, wall_materials):
         raise RuntimeError("a collision event names a particle that is no longer in the simulation")
     wall = np.where(is_wall, -1 - id_j, -1)
     wall_mat = np.asarray(wall_materials, np.int64)
-    out["kind_i"] = state.kind[ii]
-    out["kind_j"] = np.where(is_wall, -1, state.kind[jj])
+    out["kind_i"] = state.particle_type[ii]
+    out["kind_j"] = np.where(is_wall, -1, state.particle_type[jj])
     out["wall"] = wall
     out["material_i"] = state.material[ii]
     out["material_j"] = np.where(is_wall, wall_mat[np.maximum(wall, 0)] if wall_mat.size else -1, state.material[jj])

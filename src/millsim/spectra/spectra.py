@@ -17,8 +17,6 @@ standard errors give the confidence bands. Definitions (Tavares & Carvalho secti
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from millsim._validation import InputError

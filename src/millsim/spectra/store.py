@@ -116,7 +116,7 @@ class SpectraStore:
         row = np.zeros(1, SAMPLE_DTYPE)
         row[0] = (sim.time, self.n_records, work_on_charge(sim), sim.kinetic_energy() + sim.potential_energy())
         _append(self.samples, row)
-        _append(self.snap_kind, st.kind.astype(np.int8))
+        _append(self.snap_kind, st.particle_type.astype(np.int8))
         _append(self.snap_component, st.component.astype(np.int32))
         _append(self.snap_diameter, 2.0 * st.radius)
         _append(self.snap_mass, st.mass)

@@ -1,0 +1,356 @@
+"""Contact detection: where a sphere touches another sphere or a wall, apart from the force laws.
+
+Each function finds the contact geometry only (overlap, unit normal, contact point); the force laws
+(:mod:`millsim.dem.contact`) never see a wall's shape. Sphere-sphere returns the separation; the
+wall tests append *candidates* (wall index, normal from the wall to the sphere's centre, contact point,
+distance from the centre) to per-thread arrays, which the wall kernel then matches to contact histories.
+A new wall type adds its test here, a branch in :func:`wall_candidates` and one in
+:func:`near_wall_particles`; a new particle shape adds its own functions beside these.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from millsim.dem.layout import (
+    G_AXIS,
+    G_MESH,
+    G_NORMAL,
+    G_ORIGIN,
+    G_POINT,
+    G_RADIUS,
+    K_AXIS,
+    K_COS,
+    K_ORIGIN,
+    K_SIN,
+    M_CELL,
+    M_DIMS,
+    M_LO,
+    M_OFFSET,
+    T_A,
+    T_B,
+    T_C,
+    T_EDGE_ACTIVE,
+    T_NORMAL,
+)
+from millsim.dem.registry import WALL_CYLINDER, WALL_PLANE
+
+MAX_WALL_CANDIDATES = 16  # wall contacts one sphere can have at once
+MAX_CELL_TRIANGLES = 32  # triangles of one mesh cell within reach of one sphere
+SMOOTH_FACET_COS = math.cos(math.radians(15.0))  # facets whose normals differ by less act as one smooth surface
+
+
+@njit(cache=True, inline="always")
+def sphere_sphere(pos, i, j, periodic_z, lz):
+    """Separation vector x_i - x_j (nearest periodic image along z) and its squared length."""
+    dx = pos[i, 0] - pos[j, 0]
+    dy = pos[i, 1] - pos[j, 1]
+    dz = pos[i, 2] - pos[j, 2]
+    if periodic_z:
+        dz -= lz * math.floor(dz / lz + 0.5)
+    return dx, dy, dz, dx * dx + dy * dy + dz * dz
+
+
+@njit(cache=True, inline="always")
+def plane_candidate(px, py, pz, ri, w, g, cand_w, cand_n, cand_p, cand_d, cand_tri, nc):
+    """A sphere (centre p, radius ri) against plane ``g`` (point, normal): signed distance d < ri is a contact,
+    its point p - d n. Returns the new candidate count."""
+    dist = (px - g[G_POINT]) * g[G_NORMAL] + (py - g[G_POINT + 1]) * g[G_NORMAL + 1] + (pz - g[G_POINT + 2]) * g[G_NORMAL + 2]
+    if dist < ri and nc < MAX_WALL_CANDIDATES:
+        cand_w[nc] = w
+        cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = g[G_NORMAL], g[G_NORMAL + 1], g[G_NORMAL + 2]
+        cand_p[nc, 0], cand_p[nc, 1], cand_p[nc, 2] = (px - dist * g[G_NORMAL], py - dist * g[G_NORMAL + 1],
+                                                       pz - dist * g[G_NORMAL + 2])
+        cand_d[nc] = dist
+        cand_tri[nc] = -1
+        nc += 1
+    return nc
+
+
+@njit(cache=True, inline="always")
+def cylinder_candidate(px, py, pz, ri, w, g, cand_w, cand_n, cand_p, cand_d, cand_tri, nc):
+    """A sphere inside cylinder ``g`` (axis point, axis, radius R): at distance rho from the axis it touches the
+    shell when R - rho < ri, with the normal pointing to the axis. Returns the new candidate count."""
+    qx, qy, qz = px - g[G_ORIGIN], py - g[G_ORIGIN + 1], pz - g[G_ORIGIN + 2]
+    a = qx * g[G_AXIS] + qy * g[G_AXIS + 1] + qz * g[G_AXIS + 2]
+    rx, ry, rz = qx - a * g[G_AXIS], qy - a * g[G_AXIS + 1], qz - a * g[G_AXIS + 2]
+    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+    dist = g[G_RADIUS] - rho
+    if dist < ri and rho > 0.0 and nc < MAX_WALL_CANDIDATES:
+        cand_w[nc] = w
+        cand_n[nc, 0], cand_n[nc, 1], cand_n[nc, 2] = -rx / rho, -ry / rho, -rz / rho
+        s = g[G_RADIUS] / rho
+        cand_p[nc, 0] = g[G_ORIGIN] + a * g[G_AXIS] + rx * s
+        cand_p[nc, 1] = g[G_ORIGIN + 1] + a * g[G_AXIS + 1] + ry * s
+        cand_p[nc, 2] = g[G_ORIGIN + 2] + a * g[G_AXIS + 2] + rz * s
+        cand_d[nc] = dist
+        cand_tri[nc] = -1
+        nc += 1
+    return nc
+
+
+@njit(cache=True, inline="always")
+def wall_candidates(px, py, pz, ri, walls, wall_kin, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, near_t,
+                    near_feat, near_p, near_d2):
+    """Every wall contact of one sphere (``walls``: the model's WallGeometry); returns how many."""
+    nc = 0
+    for w in range(walls.type.size):
+        t = walls.type[w]
+        g = walls.geom[w]
+        if t == WALL_PLANE:
+            nc = plane_candidate(px, py, pz, ri, w, g, cand_w, cand_n, cand_p, cand_d, cand_tri, nc)
+        elif t == WALL_CYLINDER:
+            nc = cylinder_candidate(px, py, pz, ri, w, g, cand_w, cand_n, cand_p, cand_d, cand_tri, nc)
+        else:
+            nc = mesh_candidates(px, py, pz, ri, w, int(g[G_MESH]), wall_kin[w], walls.triangles, walls.grid_meta,
+                                 walls.grid_start, walls.grid_triangles, cand_w, cand_n, cand_p, cand_d, cand_tri,
+                                 cand_feat, nc, near_t, near_feat, near_p, near_d2)
+    return nc
+
+
+@njit(cache=True, inline="always")
+def closest_point_on_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """Closest point of triangle abc to p and its feature: 0 face, 1-3 edge ab/bc/ca, 4-6 vertex a/b/c.
+
+    Ericson (2005), Real-Time Collision Detection, sec. 5.1.5.
+    """
+    abx, aby, abz = bx - ax, by - ay, bz - az
+    acx, acy, acz = cx - ax, cy - ay, cz - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    if d1 <= 0.0 and d2 <= 0.0:
+        return ax, ay, az, 4
+    bpx, bpy, bpz = px - bx, py - by, pz - bz
+    d3 = abx * bpx + aby * bpy + abz * bpz
+    d4 = acx * bpx + acy * bpy + acz * bpz
+    if d3 >= 0.0 and d4 <= d3:
+        return bx, by, bz, 5
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        v = d1 / (d1 - d3)
+        return ax + v * abx, ay + v * aby, az + v * abz, 1
+    cpx, cpy, cpz = px - cx, py - cy, pz - cz
+    d5 = abx * cpx + aby * cpy + abz * cpz
+    d6 = acx * cpx + acy * cpy + acz * cpz
+    if d6 >= 0.0 and d5 <= d6:
+        return cx, cy, cz, 6
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        w = d2 / (d2 - d6)
+        return ax + w * acx, ay + w * acy, az + w * acz, 3
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return bx + w * (cx - bx), by + w * (cy - by), bz + w * (cz - bz), 2
+    denom = 1.0 / (va + vb + vc)
+    v = vb * denom
+    w = vc * denom
+    return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w, 0
+
+
+@njit(cache=True, inline="always")
+def rotate_about_axis(x, y, z, ux, uy, uz, c, s):
+    """Rodrigues rotation of (x, y, z) about unit axis u by the angle with cos c and sin s."""
+    d = ux * x + uy * y + uz * z
+    kx = uy * z - uz * y
+    ky = uz * x - ux * z
+    kz = ux * y - uy * x
+    return (x * c + kx * s + ux * d * (1.0 - c), y * c + ky * s + uy * d * (1.0 - c),
+            z * c + kz * s + uz * d * (1.0 - c))
+
+
+@njit(cache=True, inline="always")
+def point_on_triangle(mesh_tri, t, px, py, pz, tol):
+    q = mesh_tri[t]
+    cx, cy, cz, f = closest_point_on_triangle(px, py, pz, q[T_A], q[T_A + 1], q[T_A + 2], q[T_B], q[T_B + 1], q[T_B + 2], q[T_C], q[T_C + 1], q[T_C + 2])
+    dx, dy, dz = px - cx, py - cy, pz - cz
+    return dx * dx + dy * dy + dz * dz < tol * tol
+
+
+@njit(cache=True, inline="always")
+def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, grid_tris, cand_w,
+                     cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
+    """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.
+
+    The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis).
+    Triangle rows (18 floats): vertices a, b, c, unit normal, then flags of which edges (ab, bc, ca)
+    and vertices can be contacted at all (convex or open ones: walls.mesh_feature_activity).
+    Candidates are sorted face first, then edge, then vertex; an edge or vertex contact is dropped
+    when it is inactive, when its closest point lies on a face in contact (a shared edge or vertex)
+    or in the plane of one, so a flat surface split into triangles acts as one plane, a convex edge
+    as one contact and a concave corner as its faces.
+    """
+    ox, oy, oz = kin[K_ORIGIN], kin[K_ORIGIN + 1], kin[K_ORIGIN + 2]
+    ux, uy, uz = kin[K_AXIS], kin[K_AXIS + 1], kin[K_AXIS + 2]
+    c = kin[K_COS]  # cos and sin of the current angle, set once per step
+    s = kin[K_SIN]
+    bx, by, bz = rotate_about_axis(px - ox, py - oy, pz - oz, ux, uy, uz, c, -s)
+    bx += ox
+    by += oy
+    bz += oz
+    # grid meta: lo(3), h, n(3)
+    gx = int(math.floor((bx - meta[mesh, M_LO]) / meta[mesh, M_CELL]))
+    gy = int(math.floor((by - meta[mesh, M_LO + 1]) / meta[mesh, M_CELL]))
+    gz = int(math.floor((bz - meta[mesh, M_LO + 2]) / meta[mesh, M_CELL]))
+    nxg, nyg, nzg = int(meta[mesh, M_DIMS]), int(meta[mesh, M_DIMS + 1]), int(meta[mesh, M_DIMS + 2])
+    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
+        return nc
+    cell = (gz * nyg + gy) * nxg + gx
+    base = int(meta[mesh, M_OFFSET])
+    a = grid_start[base + cell]
+    b = grid_start[base + cell + 1]
+    if a == b:
+        return nc
+    # closest points of all triangles of the cell, once
+    n_near = 0
+    r2 = ri * ri
+    for k in range(a, b):
+        t = grid_tris[k]
+        q = mesh_tri[t]
+        # a triangle whose plane is a radius away or more is out of reach (exact, and one dot
+        # product instead of the closest-point search: cells sized for the largest body hold many)
+        dn = (bx - q[T_A]) * q[T_NORMAL] + (by - q[T_A + 1]) * q[T_NORMAL + 1] + (bz - q[T_A + 2]) * q[T_NORMAL + 2]
+        if dn >= ri or dn <= -ri:
+            continue
+        cpx, cpy, cpz, feat = closest_point_on_triangle(bx, by, bz, q[T_A], q[T_A + 1], q[T_A + 2], q[T_B], q[T_B + 1], q[T_B + 2], q[T_C], q[T_C + 1],
+                                                      q[T_C + 2])
+        dx, dy, dz = bx - cpx, by - cpy, bz - cpz
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 >= r2 or d2 == 0.0:
+            continue
+        # a sphere behind a face (centre on the back side) is not in contact with it
+        if feat == 0 and dx * q[T_NORMAL] + dy * q[T_NORMAL + 1] + dz * q[T_NORMAL + 2] <= 0.0:
+            continue
+        # flat and concave edges and their vertices are never contacts of their own (faces hold them);
+        # a centre right above such an edge (both triangles report it) counts as a face contact
+        if feat > 0 and q[T_EDGE_ACTIVE - 1 + feat] == 0.0:
+            dn = dx * q[T_NORMAL] + dy * q[T_NORMAL + 1] + dz * q[T_NORMAL + 2]
+            if dn <= 0.0 or d2 - dn * dn > (1e-6 * ri) ** 2:
+                continue
+            feat = 0
+        if n_near < MAX_CELL_TRIANGLES:
+            near_t[n_near] = t
+            near_feat[n_near] = feat
+            near_p[n_near, 0], near_p[n_near, 1], near_p[n_near, 2] = cpx, cpy, cpz
+            near_d2[n_near] = d2
+            n_near += 1
+    if n_near == 0:
+        return nc
+    first = nc
+    tol = 1e-9 * ri
+    for feature_pass in range(3):  # faces, then edges, then vertices
+        for k in range(n_near):
+            feat = near_feat[k]
+            kind = 0 if feat == 0 else (1 if feat <= 3 else 2)
+            if kind != feature_pass:
+                continue
+            t = near_t[k]
+            q = mesh_tri[t]
+            cpx, cpy, cpz = near_p[k, 0], near_p[k, 1], near_p[k, 2]
+            dx, dy, dz = bx - cpx, by - cpy, bz - cpz
+            if kind > 0:
+                dup = False
+                # against every face in contact, including those merged into a deeper facet below:
+                # a merged face still holds its edges, or its neighbours' edges would act twice
+                for k2 in range(n_near):
+                    if near_feat[k2] != 0:
+                        continue
+                    tm = near_t[k2]
+                    if point_on_triangle(mesh_tri, tm, cpx, cpy, cpz, tol):
+                        dup = True  # a shared edge or vertex of a face in contact
+                        break
+                    qm = mesh_tri[tm]
+                    off = (cpx - qm[T_A]) * qm[T_NORMAL] + (cpy - qm[T_A + 1]) * qm[T_NORMAL + 1] + (cpz - qm[T_A + 2]) * qm[T_NORMAL + 2]
+                    if abs(off) < tol:
+                        dup = True  # an edge or vertex in the plane of a face in contact: same flat surface
+                        break
+                if not dup:
+                    for m in range(first, nc):
+                        if cand_feat[m] != 0 and point_on_triangle(mesh_tri, cand_tri[m], cpx, cpy, cpz, tol):
+                            dup = True  # a shared edge or vertex of an edge or vertex already in contact
+                            break
+                if dup:
+                    continue
+            d = math.sqrt(near_d2[k])
+            if kind == 0:
+                # faces of a tessellated smooth surface (normals within SMOOTH_FACET_COS) are one
+                # contact, the deepest: otherwise a sphere at a shallow concave kink touches both
+                # facets with nearly the same overlap and feels twice the force
+                merged = False
+                for m in range(first, nc):
+                    if cand_feat[m] == 0:
+                        qm = mesh_tri[cand_tri[m]]
+                        if qm[T_NORMAL] * q[T_NORMAL] + qm[T_NORMAL + 1] * q[T_NORMAL + 1] + qm[T_NORMAL + 2] * q[T_NORMAL + 2] > SMOOTH_FACET_COS:
+                            merged = True
+                            if d < cand_d[m]:
+                                store_mesh_candidate(m, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux,
+                                                      uy, uz, c, s, cand_w, cand_n, cand_p, cand_d, cand_tri,
+                                                      cand_feat)
+                            break
+                if merged:
+                    continue
+            if nc >= MAX_WALL_CANDIDATES:
+                return nc
+            store_mesh_candidate(nc, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux, uy, uz, c, s, cand_w,
+                                  cand_n, cand_p, cand_d, cand_tri, cand_feat)
+            nc += 1
+    return nc
+
+
+@njit(cache=True, inline="always")
+def store_mesh_candidate(k, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz, ux, uy, uz, c, s, cand_w, cand_n,
+                          cand_p, cand_d, cand_tri, cand_feat):
+    wnx, wny, wnz = rotate_about_axis(dx / d, dy / d, dz / d, ux, uy, uz, c, s)
+    wpx, wpy, wpz = rotate_about_axis(cpx - ox, cpy - oy, cpz - oz, ux, uy, uz, c, s)
+    cand_w[k] = w
+    cand_n[k, 0], cand_n[k, 1], cand_n[k, 2] = wnx, wny, wnz
+    cand_p[k, 0], cand_p[k, 1], cand_p[k, 2] = wpx + ox, wpy + oy, wpz + oz
+    cand_d[k] = d
+    cand_tri[k] = t
+    cand_feat[k] = feat
+    return
+
+
+@njit(cache=True, parallel=True)
+def near_wall_particles(pos, radius, reach, walls, wall_kin):
+    """Indices (ascending) of the particles that can touch some wall while they move less than ``reach``.
+
+    Plane: signed distance < r + reach; cylinder (inside): R - rho < r + reach; mesh: the distance
+    rho from its rotation axis within [rho_in - r - reach, rho_out + r + reach] (``walls.radial_extent`` rows:
+    rho_in, rho_out), which holds at every angle of the mesh.
+    """
+    n = pos.shape[0]
+    keep = np.zeros(n, np.bool_)
+    wall_type = walls.type
+    wall_geom = walls.geom
+    wall_rho = walls.radial_extent
+    for i in prange(n):
+        px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
+        r = radius[i] + reach
+        for w in range(wall_type.size):
+            g = wall_geom[w]
+            if wall_type[w] == WALL_PLANE:
+                if (px - g[G_POINT]) * g[G_NORMAL] + (py - g[G_POINT + 1]) * g[G_NORMAL + 1] + (pz - g[G_POINT + 2]) * g[G_NORMAL + 2] < r:
+                    keep[i] = True
+                    break
+            elif wall_type[w] == WALL_CYLINDER:
+                qx, qy, qz = px - g[G_ORIGIN], py - g[G_ORIGIN + 1], pz - g[G_ORIGIN + 2]
+                a = qx * g[G_AXIS] + qy * g[G_AXIS + 1] + qz * g[G_AXIS + 2]
+                rx, ry, rz = qx - a * g[G_AXIS], qy - a * g[G_AXIS + 1], qz - a * g[G_AXIS + 2]
+                if g[G_RADIUS] - math.sqrt(rx * rx + ry * ry + rz * rz) < r:
+                    keep[i] = True
+                    break
+            else:
+                k = wall_kin[w]
+                qx, qy, qz = px - k[K_ORIGIN], py - k[K_ORIGIN + 1], pz - k[K_ORIGIN + 2]
+                a = qx * k[K_AXIS] + qy * k[K_AXIS + 1] + qz * k[K_AXIS + 2]
+                rx, ry, rz = qx - a * k[K_AXIS], qy - a * k[K_AXIS + 1], qz - a * k[K_AXIS + 2]
+                rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+                if rho > wall_rho[w, 0] - r and rho < wall_rho[w, 1] + r:
+                    keep[i] = True
+                    break
+    return np.flatnonzero(keep)

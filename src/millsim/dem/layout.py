@@ -1,0 +1,87 @@
+"""Column layouts of the engine's packed arrays, in one place.
+
+The kernels address rows of float arrays by these names (Numba folds them to constants); nothing
+else in the engine may use a bare column number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# --- contact history: one row of N_HIST floats per touching contact (millsim.dem.contact)
+H_SHEAR = 0  # 3: accumulated tangential displacement (m); after separation: the contact point (m)
+H_ROLL = 3  # 3: rolling spring torque (N m)
+H_FT_OLD = 6  # 3: tangential force of the previous step (N)
+H_MR_OLD = 9  # 3: total rolling torque of the previous step (N m)
+H_FN_OLD = 12  # normal force of the previous step (N)
+H_DELTA_OLD = 13  # overlap of the previous step (m)
+H_DELTA_MAX = 14  # largest overlap of this contact (m)
+H_E_NORMAL = 15  # J
+H_E_TANGENTIAL = 16  # J
+H_E_ROLLING = 17  # J
+H_E_LOADING = 18  # J
+H_V_IMPACT = 19  # m/s
+H_T_START = 20  # s
+N_HIST = 21
+# vectors that change sign when a pair's order is swapped at a neighbour rebuild
+ANTISYMMETRIC_COLUMNS = np.arange(H_SHEAR, H_MR_OLD + 3, dtype=np.int64)
+
+# wall-contact pool rows: the history, then the contact normal (3), by which a contact is matched to its slot
+W_NORMAL = N_HIST
+WALL_POOL_WIDTH = N_HIST + 3
+
+# --- contact state per pool row (int8)
+TOUCH_NONE = 0
+TOUCH_LOADING = 1
+TOUCH_UNLOADING = 2
+TOUCH_ENDED = 3  # ended during this step; waiting to be emitted as a collision event
+
+# --- contact-model parameters, one float array (ContactModel.as_array)
+P_NORMAL_MODEL = 0  # the normal law's registry code
+P_ROLLING_MODEL = 1  # the rolling law's registry code
+P_LIMIT_FORCE = 2  # 1: no attractive normal force
+P_KT_RATIO = 3  # k_t / k_n of the linear laws
+P_V_CHAR = 4  # impact speed that sets a linear stiffness from the moduli (m/s)
+P_ETA_ROLL = 5  # EPSD rolling damping ratio
+P_WALL_ROLL_ABSOLUTE = 6  # 1: rolling resistance at walls acts on the particle's absolute spin (LIGGGHTS)
+P_TANGENTIAL_CAP = 7  # 0: Coulomb cap on spring + dashpot (LAMMPS); 1: on the spring alone (LIGGGHTS)
+N_MODEL_PARAMS = 8
+
+# --- collision event records (float64; millsim.dem.events names them)
+EV_I, EV_J, EV_T_START, EV_T_END, EV_E_NORMAL, EV_E_TANGENTIAL, EV_E_ROLLING, EV_E_LOADING, EV_V_IMPACT, \
+    EV_DELTA_MAX, EV_M_EFF, EV_X, EV_Y, EV_Z = range(14)
+N_EV = 14
+
+# --- wall geometry rows (N_GEOM floats, by wall type)
+G_POINT = 0  # plane: a point on it (3)
+G_NORMAL = 3  # plane: unit normal into the particles' side (3)
+G_ORIGIN = 0  # cylinder: a point on its axis (3)
+G_AXIS = 3  # cylinder: unit axis (3)
+G_RADIUS = 6  # cylinder: radius (m)
+G_MESH = 0  # mesh: its index among the meshes (mesh grid rows, triangles)
+N_GEOM = 7
+
+# --- wall kinematics rows (N_KIN floats): the rotation, and where it has got to
+K_ORIGIN = 0  # 3: a point on the rotation axis (m)
+K_AXIS = 3  # 3: unit axis
+K_SPEED = 6  # angular speed (rad/s)
+K_ANGLE = 7  # angle turned so far (rad)
+K_COS = 8  # its cosine and sine, set once per step
+K_SIN = 9
+N_KIN = 10
+
+# --- a mesh's cell grid, one row per mesh (N_META floats)
+M_LO = 0  # 3: lower corner (m, body frame)
+M_CELL = 3  # cell size (m)
+M_DIMS = 4  # 3: cells along x, y, z
+M_OFFSET = 7  # where the mesh's cells start in the concatenated cell-start array
+N_META = 8
+
+# --- triangle rows (N_TRI floats, body frame)
+T_A = 0  # 3: vertices a, b, c
+T_B = 3
+T_C = 6
+T_NORMAL = 9  # 3: unit normal facing the particles
+T_EDGE_ACTIVE = 12  # 3: edges ab, bc, ca can be contacted (1.0) or not (walls.mesh_feature_activity)
+T_VERTEX_ACTIVE = 15  # 3: vertices a, b, c likewise
+N_TRI = 18
