@@ -11,15 +11,8 @@ from millsim.constants import G
 from millsim._validation import InputError, require_positive, require_range
 from millsim.dem import ContactModel, Materials, Simulation
 from millsim.geometry import lifter_liner_mesh
+from millsim.models.power import critical_speed
 
-
-
-def critical_speed(diameter, ball_diameter=0.0):
-    """Critical angular speed omega_c = sqrt(2 g / (D - d)), rad/s (d = 0: the inside-liner standard)."""
-    require_positive("diameter", diameter)
-    if not 0 <= ball_diameter < diameter:
-        raise InputError(f"ball_diameter = {ball_diameter!r} is invalid: it must lie in [0, D)")
-    return math.sqrt(2.0 * G / (diameter - ball_diameter))
 
 
 @dataclass

@@ -12,7 +12,7 @@ from millsim.models.morrell import (
     morrell_net_power,
     morrell_no_load_power,
 )
-from millsim.models.power import G, bond_rowland_power, hogg_fuerstenau_power
+from millsim.models.power import bond_rowland_power, critical_speed, hogg_fuerstenau_power
 
 
 def empirical_power_checks(case, ball_filling, ore_filling, charge_mass_kg, ball_mass_kg, com_angle_deg, dem_kw):
@@ -29,7 +29,7 @@ def empirical_power_checks(case, ball_filling, ore_filling, charge_mass_kg, ball
     j_t = j_b + j_o
     omega = abs(case.angular_speed())
     # the empirical models take the share of the critical speed of the inside-liner diameter
-    phi = omega / math.sqrt(2 * G / mill.diameter)
+    phi = omega / critical_speed(mill.diameter)
     rho_b = case.materials[charge.ball_material].density if j_b > 0 else 7800.0
     rho_o = case.materials[charge.ore_material].density if j_o > 0 else rho_b
     rho_c = morrell_charge_density(j_t, j_b, rho_o, rho_b, charge.porosity)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from millsim.constants import G
 from millsim._validation import InputError, require_nonnegative, require_positive, require_range
+from millsim.models.power import critical_speed
 
 WATER_DENSITY = 1000.0  # kg/m3
 GRATE_SLURRY_TOE = 3.395  # rad: Morrell's slurry toe of grate-discharge mills
@@ -44,8 +45,7 @@ def morrell_charge_angles(total_filling, speed_fraction_critical):
 
 def mill_speed_rps(diameter, speed_fraction_critical):
     """N_m = phi N_c, N_c = sqrt(2 g / D) / (2 pi) rev/s (D inside liners, as Morrell uses it)."""
-    require_positive("diameter", diameter)
-    return speed_fraction_critical * math.sqrt(2.0 * G / diameter) / (2.0 * math.pi)
+    return speed_fraction_critical * critical_speed(diameter) / (2.0 * math.pi)
 
 
 def morrell_inner_charge_radius(mill_radius, total_filling, speed_fraction_critical, toe=None, shoulder=None):

@@ -11,14 +11,21 @@ import math
 from scipy.optimize import brentq
 
 from millsim.constants import G
-from millsim._validation import require_positive, require_range
+from millsim._validation import InputError, require_positive, require_range
 
 
-
-def critical_speed_rpm(diameter):
-    """N_c = 60/(2 pi) sqrt(2 g / D) = 42.3 / sqrt(D) rpm (D in m: the inside-liner diameter, or D - d_ball)."""
+def critical_speed(diameter, ball_diameter=0.0):
+    """Critical angular speed omega_c = sqrt(2 g / (D - d)), rad/s: a body of diameter d on the liner of a mill of
+    inside diameter D (m) just centrifuges (d = 0: the inside-liner standard of Morrell and Bond)."""
     require_positive("diameter", diameter)
-    return 60.0 / (2.0 * math.pi) * math.sqrt(2.0 * G / diameter)
+    if not 0 <= ball_diameter < diameter:
+        raise InputError(f"ball_diameter = {ball_diameter!r} is invalid: it must lie in [0, D)")
+    return math.sqrt(2.0 * G / (diameter - ball_diameter))
+
+
+def critical_speed_rpm(diameter, ball_diameter=0.0):
+    """N_c = 60/(2 pi) omega_c = 42.3 / sqrt(D - d) rpm (:func:`critical_speed`)."""
+    return 60.0 / (2.0 * math.pi) * critical_speed(diameter, ball_diameter)
 
 
 def segment_half_angle(filling):
