@@ -7,7 +7,9 @@
                                                              # scaling to 1M particles, short schedule
 
 Schedule: settle 0.3 s at rest, spin up 2.0 s, then a timed window of 1.0 s in which the power is
-measured (-T_z omega / L, W per metre of slice). The last line printed is one JSON object.
+measured (-T_z omega / L, W per metre of slice); ``--profile T`` adds T s with per-kernel timers (their
+cost, about 1 microsecond per kernel call, stays out of the timed window). The last line printed is one
+JSON object: speed, power, memory, the rebuilds of the timed window and their causes.
 Case SAG runs at E = 1e9 Pa (at the 1e8 Pa of S and M its 8 mm rocks sink into the 100 mm balls
 beyond their radius); a short schedule suffices for its cost per particle-step:
     python benchmarks/drum_slice.py --case SAG --settle 0.3 --spin 0.2 --measure 0.1
@@ -126,7 +128,7 @@ def peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
+def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0, profile=0.0):
     t_build = time.perf_counter()
     sim, omega, length = build(case, scale)
     sim.events.keep = False  # count and sum the events, keep none: memory is the engine's own
@@ -135,20 +137,41 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0):
     sim.run(settle)
     sim.set_wall_angular_speed(0, omega)  # spin up the liner
     sim.run(spin)
-    n0, imp0, steps0 = len(sim.events), sim.wall_angular_impulse[0, 2], sim.step
+    n0, imp0, steps0, rebuilds0 = len(sim.events), sim.wall_angular_impulse[0, 2], sim.step, sim.n_rebuilds
+    causes0 = dict(sim.rebuilds_by_cause)
     t0 = time.perf_counter()
     sim.run(measure)
     wall = time.perf_counter() - t0
     steps = sim.step - steps0
+    rebuilds = sim.n_rebuilds - rebuilds0
+    causes = {k: v - causes0[k] for k, v in sim.rebuilds_by_cause.items()}
     torque = (sim.wall_angular_impulse[0, 2] - imp0) / (steps * sim.time_step)
     n = len(sim.state)
     return dict(code="millsim", case=case, **OPTIONS, n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
                 particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
                 bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
-                threads=sim.n_threads, rebuilds=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
+                threads=sim.n_threads, rebuilds_in_window=rebuilds, steps_per_rebuild=steps / max(rebuilds, 1),
+                rebuilds_by_cause_in_window=causes, rebuilds_in_run=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
                 wall_contacts_dropped=sim.wall_contact_overflow, pair_contacts_dropped=sim.pair_contacts_dropped, event_full_scans=sim.event_full_scans,
                 wall_contacts_lost=sim.wall_contacts_lost, skin_m=sim.skin, max_overlap_fraction=sim.max_overlap(),
-                setup_s=build_s)
+                setup_s=build_s, kernel_profile=profile_window(sim, profile) if profile > 0 else None)
+
+
+def profile_window(sim, duration):
+    """Run ``duration`` s more with the step loop's per-kernel timers on: ns per particle-step of each part
+    (pair forces, wall forces, events, integration, rebuilds) and of the rest (loggers, checks, Python)."""
+    n, steps0 = len(sim.state), sim.step
+    before = sim.kernel_profile()
+    sim.profile = True
+    t0 = time.perf_counter()
+    sim.run(duration)
+    wall = time.perf_counter() - t0
+    sim.profile = False
+    per = 1e9 / (n * (sim.step - steps0))
+    table = {k: (v - before[k]) * per for k, v in sim.kernel_profile().items()}
+    table["other"] = wall * per - sum(table.values())
+    table["total"] = wall * per
+    return {k: round(v, 2) for k, v in table.items()}
 
 
 def run_liggghts(case):
@@ -179,6 +202,8 @@ def main(argv=None):
     ap.add_argument("--spin", type=float, default=2.0, help="spin-up before the timed window (s)")
     ap.add_argument("--settle", type=float, default=0.3, help="settling at rest (s)")
     ap.add_argument("--liggghts", action="store_true", help="also run LIGGGHTS 3.8 on the same case")
+    ap.add_argument("--profile", type=float, default=0.0,
+                    help="after the timed window, this many s more with per-kernel timers (ns per particle-step)")
     ap.add_argument("--wall-rolling", choices=["absolute", "relative"], default=OPTIONS["wall_rolling"],
                     help="rolling resistance at the liner on the particle's absolute spin or on its spin relative "
                          "to the liner")
@@ -188,7 +213,8 @@ def main(argv=None):
                     help="jitter the starting lattice along z too (the LIGGGHTS deck keeps rows at equal z)")
     args = ap.parse_args(argv)
     OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap, z_jitter=args.z_jitter)
-    result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure)
+    result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure,
+                         profile=args.profile)
     if args.liggghts:
         if args.case == "SAG" or args.scale != 1:
             print("LIGGGHTS decks exist for cases S and M at scale 1 only", file=sys.stderr)

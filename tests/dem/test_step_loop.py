@@ -95,3 +95,38 @@ def test_contacts_ending_in_one_step_all_become_events(n_pairs):
     assert ev["e_normal"][0] == pytest.approx(lost, rel=0.02)  # restitution 0.6 within 1 %
     assert ev.dissipated_energy == pytest.approx(e0 - sim.kinetic_energy(), rel=1e-9)
     assert (sim.event_full_scans > 0) == (n_pairs == 1500)
+
+
+def test_a_lone_sphere_asks_for_a_rebuild_each_time_it_has_moved_half_the_skin():
+    """A sphere gliding at v through an empty periodic box: the displacement test fires after the first step
+    k with k v dt > skin / 2, so N steps give N // k rebuilds, each for displacement, none for a pool."""
+    sim = make_sim(steel(), "hertz", periodic_z=(0.0, 1.0), skin=0.004, time_step=1e-4)
+    sim.add_particles([[0.0, 0.0, 0.5], [0.5, 0.5, 0.5]], R, "steel", velocities=[[0.0, 0.0, 1.3], [0.0, 0.0, 1.3]])
+    sim.run(steps=1)
+    start = dict(sim.rebuilds_by_cause)
+    sim.run(steps=600)
+    k = int(0.002 / (1.3 * 1e-4)) + 1  # 16 steps of 0.13 mm move a sphere past 2 mm
+    causes = {name: sim.rebuilds_by_cause[name] - start[name] for name in start}
+    assert causes == {"displacement": 600 // k, "pair_pool": 0, "wall_pool": 0, "set_up_or_changed": 0}
+
+
+def test_the_kernel_profile_accounts_for_the_step_loop_and_is_off_by_default():
+    import time
+
+    sim = make_sim(steel(), "hertz", gravity=(0, -9.81, 0))
+    from millsim.dem import Plane
+
+    sim.add_wall(Plane((0, 0, 0), (0, 1, 0), "wall"))
+    g = np.arange(5) * 0.0105
+    xx, yy, zz = np.meshgrid(g, g + 0.006, g, indexing="ij")
+    sim.add_particles(np.stack([xx.ravel(), yy.ravel(), zz.ravel()], 1), R, "steel")
+    sim.run(steps=200)
+    assert sum(sim.kernel_profile().values()) == 0.0
+    sim.profile = True
+    t0 = time.perf_counter()
+    sim.run(steps=400)
+    wall = time.perf_counter() - t0
+    prof = sim.kernel_profile()
+    assert set(prof) == {"pairs", "walls", "events", "integration", "rebuild"}
+    assert prof["pairs"] > 0 and prof["walls"] > 0 and prof["integration"] > 0
+    assert 0 < sum(prof.values()) <= wall

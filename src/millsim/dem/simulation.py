@@ -13,6 +13,7 @@ buffer), never per particle.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numba
@@ -49,7 +50,9 @@ from millsim.dem.pool import PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, empty_pool,
     relayout
 from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
 from millsim.dem.state import ParticleState
-from millsim.dem.step import STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD, STOP_NAN, STOP_REBUILD, run_block
+from millsim.dem.step import C_EVENT_FULL_SCANS, C_PAIR_CONTACTS_DROPPED, C_REBUILD_DISPLACEMENT, C_REBUILD_PAIR_POOL, \
+    C_REBUILD_WALL_POOL, C_WALL_CONTACTS_DROPPED, N_COUNTERS, N_TIMERS, STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD, \
+    STOP_NAN, STOP_REBUILD, T_INTEGRATION, T_EVENTS, T_PAIRS, T_REBUILD, T_WALLS, run_block
 from millsim.dem.structures import Box, ContactTables, Model, PairContacts, Particles, StepBuffers, WallContacts, \
     WallGeometry, WallLoads
 from millsim.dem.walls import Cylinder, map_wall_slots
@@ -130,6 +133,12 @@ class Simulation:
         self.pair_contacts_dropped = 0  # pair contacts skipped for want of a pool row (should stay 0)
         self.event_full_scans = 0  # steps whose ended contacts overflowed their lists (a slow serial scan)
         self.wall_contacts_lost = 0  # open wall contacts whose particle left the near-wall list (must stay 0)
+        # why the neighbour list was rebuilt: a particle moved half the skin, a history pool ran low (a rebuild
+        # with several causes counts in each), or the charge changed or was set up (Python side)
+        self.rebuilds_by_cause = {"displacement": 0, "pair_pool": 0, "wall_pool": 0, "set_up_or_changed": 0}
+        # with profile True, the wall time of each part of the step loop is summed here (s); see kernel_profile
+        self.profile = False
+        self._kernel_seconds = np.zeros(N_TIMERS)
         self._next_id = 0
         self._pending_index = None  # old row -> new row of a reordering the next rebuild must apply to contacts
         self._event_buffer = np.zeros((int(event_buffer_size), N_EV))
@@ -426,7 +435,7 @@ class Simulation:
             np.concatenate(grid_tris) if grid_tris else np.zeros(1, np.int64))
 
     # ------------------------------------------------------------------ neighbour list and reordering
-    def _rebuild(self, first=False):
+    def _rebuild(self, first=False, in_run=False):
         st = self.state
         n = len(st)
         zlo, zhi = self.periodic_z or (0.0, 0.0)
@@ -474,6 +483,8 @@ class Simulation:
         nw = max(len(self.walls), 1)
         self._buffers = StepBuffers(force, torque, np.zeros((n_chunks, nw, 3)), np.zeros((n_chunks, nw, 3)))
         self.n_rebuilds += 1
+        if not in_run:
+            self.rebuilds_by_cause["set_up_or_changed"] += 1
 
     def _expected_pairs(self, new_index):
         """Each particle's pairs in the last list, in the new order (the mean for new particles): they
@@ -559,7 +570,7 @@ class Simulation:
     def _advance(self, n_steps):
         st = self.state
         done_total = 0
-        overflow = np.zeros(3, np.int64)
+        counters = np.zeros(N_COUNTERS, np.int64)
         # the step leaves the per-chunk force buffers zero (finish_step); a state restored from elsewhere
         # (an older checkpoint) may not have, so they are cleared once per call, not per step
         self._buffers.force.fill(0.0)
@@ -572,7 +583,7 @@ class Simulation:
                               self.wall_angular_impulse, self.wall_work)
             done, reason, n_ev = run_block(n_steps - done_total, self.time_step, self.time, self.skin, self.model,
                                            particles, self._pairs, self._wall_contacts, loads, self._buffers,
-                                           self._event_buffer, 0, overflow)
+                                           self._event_buffer, 0, counters, self._kernel_seconds, self.profile)
             done_total += done
             self.step += done
             self.time += done * self.time_step
@@ -584,10 +595,16 @@ class Simulation:
             if reason == STOP_NAN:
                 raise SimulationUnstable(self._instability_message("a position or velocity became NaN"))
             if reason in (STOP_REBUILD, STOP_FLUSH_AND_REBUILD):
-                self._rebuild()
-        self.wall_contact_overflow += int(overflow[0])
-        self.pair_contacts_dropped += int(overflow[1])
-        self.event_full_scans += int(overflow[2])
+                t0 = time.perf_counter()
+                self._rebuild(in_run=True)
+                if self.profile:
+                    self._kernel_seconds[T_REBUILD] += time.perf_counter() - t0
+        self.wall_contact_overflow += int(counters[C_WALL_CONTACTS_DROPPED])
+        self.pair_contacts_dropped += int(counters[C_PAIR_CONTACTS_DROPPED])
+        self.event_full_scans += int(counters[C_EVENT_FULL_SCANS])
+        for name, c in (("displacement", C_REBUILD_DISPLACEMENT), ("pair_pool", C_REBUILD_PAIR_POOL),
+                        ("wall_pool", C_REBUILD_WALL_POOL)):
+            self.rebuilds_by_cause[name] += int(counters[c])
 
     def _emit(self, rows):
         rows = rows.copy()
@@ -657,6 +674,13 @@ class Simulation:
     def near_wall_count(self):
         """Particles listed as able to reach a wall before the next neighbour rebuild."""
         return int(self._wall_contacts.near.size) if self._ready else 0
+
+    def kernel_profile(self):
+        """Seconds spent so far in each part of the step loop while ``profile`` was on: pair forces, wall forces,
+        events, integration, neighbour rebuilds."""
+        names = {T_PAIRS: "pairs", T_WALLS: "walls", T_EVENTS: "events", T_INTEGRATION: "integration",
+                 T_REBUILD: "rebuild"}
+        return {names[k]: float(self._kernel_seconds[k]) for k in range(N_TIMERS)}
 
     def memory_bytes(self):
         """Bytes held in particle, neighbour, history and buffer arrays."""

@@ -6,9 +6,10 @@ Python calls :func:`run_block` once per block of steps, never per particle or pe
 from __future__ import annotations
 
 import math
+import time as clock
 
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 
 from millsim.dem.kernels import (
     collect_events,
@@ -38,19 +39,45 @@ STOP_EVENTS_FULL = 2
 STOP_NAN = 3
 STOP_FLUSH_AND_REBUILD = 4
 
+# what run_block counts (one int64 array the driver sums over calls)
+C_WALL_CONTACTS_DROPPED = 0  # no free slot (raise wall_slots) or pool row
+C_PAIR_CONTACTS_DROPPED = 1  # no pool row (should stay 0)
+C_EVENT_FULL_SCANS = 2  # steps whose ended contacts overflowed their lists (a slow serial scan)
+C_REBUILD_DISPLACEMENT = 3  # rebuilds asked because a particle moved half the skin ...
+C_REBUILD_PAIR_POOL = 4  # ... because a pair-pool segment ran low ...
+C_REBUILD_WALL_POOL = 5  # ... because a wall-pool segment ran low (a rebuild with several causes counts in each)
+N_COUNTERS = 6
+
+# where a step's time goes when the driver profiles (float64 seconds, summed over calls)
+T_PAIRS = 0  # pair_forces
+T_WALLS = 1  # wall_forces and the per-wall sums
+T_EVENTS = 2  # ended contacts to event rows
+T_INTEGRATION = 3  # finish_step (buffers summed, second half-kick, next first half) and the first half of a block
+T_REBUILD = 4  # neighbour rebuilds (timed by the driver, in Python)
+N_TIMERS = 5
+
 
 @njit(cache=True)
-def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads, buffers, events, n_events, overflow):
+def _now():
+    """time.perf_counter() from compiled code (about 1 microsecond a call; only when profiling)."""
+    with objmode(t="float64"):
+        t = clock.perf_counter()
+    return t
+
+
+@njit(cache=True)
+def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads, buffers, events, n_events, counters,
+              timers, profile):
     """Advance up to ``n_steps``; returns (steps done, stop reason, events now in the buffer).
 
     ``model``: the Model (laws and tables, walls, box, gravity); ``particles``, ``pairs`` (the neighbour
     list and its history pool), ``contacts`` (the wall-contact slots and theirs), ``loads`` (the walls'
     kinematics and the loads on them), ``buffers``: millsim.dem.structures. Accumulates per wall: force
     and torque of the last step, their time integrals (impulse and angular impulse about the wall's
-    origin) and the work the wall's rotation did (torque . Omega dt). ``overflow``: [wall contacts
-    dropped (no slot or pool row), pair contacts dropped (no pool row), steps whose ended contacts
-    overflowed their lists and were collected by the full scan]. A history pool running low ends the
-    block with a rebuild, which lays it out with fresh headroom.
+    origin) and the work the wall's rotation did (torque . Omega dt). ``counters`` (C_*): contacts dropped,
+    full event scans and the causes of the rebuilds asked for. A history pool running low ends the
+    block with a rebuild, which lays it out with fresh headroom. With ``profile``, each kernel's wall time
+    is added to ``timers`` (T_*).
 
     Each step: the walls turn to the new time; pair forces, then wall forces (into the first pair
     buffer), summed per wall; ended contacts become events (before the velocities change); then the
@@ -78,8 +105,13 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
     wall_ended_rows = np.zeros((n_wall_chunks, wall_cap, 2), np.int64)
     wall_over = np.zeros(n_wall_chunks, np.int64)
     pair_dropped = np.zeros(n_pair_chunks, np.int64)
+    t0 = _now() if profile else 0.0
     max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref)
+    if profile:
+        timers[T_INTEGRATION] += _now() - t0
     for s in range(n_steps):
+        if profile:
+            t0 = _now()
         time = time0 + (s + 1) * dt
         # advance wall angles to the new time
         for w in range(n_walls):
@@ -88,7 +120,11 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
             wall_kin[w, K_SIN] = math.sin(wall_kin[w, K_ANGLE])
         pair_forces(particles, pairs, model.contact, model.box, dt, time, force_buf, torque_buf, pair_ended,
                     pair_ended_rows, pair_dropped)
-        overflow[1] += pair_dropped.sum()
+        counters[C_PAIR_CONTACTS_DROPPED] += pair_dropped.sum()
+        if profile:
+            t1 = _now()
+            timers[T_PAIRS] += t1 - t0
+            t0 = t1
         if n_walls > 0:
             # into the first pair buffer: the pair kernel is done with it, and each near particle is
             # visited by one wall chunk only
@@ -108,17 +144,25 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
                 om = wall_kin[w, K_SPEED]
                 wall_work[w] += om * (wall_torque[w, 0] * wall_kin[w, K_AXIS] + wall_torque[w, 1] * wall_kin[w, K_AXIS + 1]
                                       + wall_torque[w, 2] * wall_kin[w, K_AXIS + 2]) * dt
-            overflow[0] += wall_over.sum()
+            counters[C_WALL_CONTACTS_DROPPED] += wall_over.sum()
+        if profile:
+            t1 = _now()
+            timers[T_WALLS] += t1 - t0
+            t0 = t1
         # events need only the contact histories, so they are collected before the velocities change
         if pair_ended.sum() + wall_ended.sum() > 0:
             k = collect_listed_events(pairs, pair_ended, pair_ended_rows, contacts, wall_ended, wall_ended_rows,
                                       particle_id, mass, time, events[n_events:])
             if k < 0:
-                overflow[2] += 1
+                counters[C_EVENT_FULL_SCANS] += 1
                 k = collect_events(pairs, contacts, particle_id, mass, time, events[n_events:])
             n_events += min(k, events.shape[0] - n_events)
         else:
             k = 0
+        if profile:
+            t1 = _now()
+            timers[T_EVENTS] += t1 - t0
+            t0 = t1
         # the buffer is handed over while there is still room for twice this step's events: the
         # lists' collection then never finds it too small (the full scan it would fall back to is
         # serial over every pair)
@@ -126,12 +170,20 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
         # why the block ends after this step, if it does (the displacement test is on the positions
         # this step's forces were computed at, as before the first half of the next step)
         reason = -1
+        moved = max_d2 > half_skin_sq
+        pair_pool_low = pool_low(pairs.pool_n_free, PAIR_POOL_MIN_FREE)
+        wall_pool_low = pool_low(contacts.pool_n_free, WALL_POOL_MIN_FREE)
         if not math.isfinite(max_d2):
             reason = STOP_NAN
-        elif (max_d2 > half_skin_sq or pool_low(pairs.pool_n_free, PAIR_POOL_MIN_FREE)
-              or pool_low(contacts.pool_n_free, WALL_POOL_MIN_FREE)):
+        elif moved or pair_pool_low or wall_pool_low:
             # a rebuild is never skipped, even when the event buffer filled in the same step
             reason = STOP_FLUSH_AND_REBUILD if full else STOP_REBUILD
+            if moved:
+                counters[C_REBUILD_DISPLACEMENT] += 1
+            if pair_pool_low:
+                counters[C_REBUILD_PAIR_POOL] += 1
+            if wall_pool_low:
+                counters[C_REBUILD_WALL_POOL] += 1
         elif full:
             reason = STOP_EVENTS_FULL
         elif s == n_steps - 1:
@@ -139,6 +191,8 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
         # the second half of this step and, unless the block ends here, the first half of the next
         max_d2 = finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt,
                              fixed, pos_ref, reason < 0)
+        if profile:
+            timers[T_INTEGRATION] += _now() - t0
         if reason >= 0:
             return s + 1, reason, n_events
     return n_steps, STOP_DONE, n_events
