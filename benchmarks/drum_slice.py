@@ -212,6 +212,10 @@ def main(argv=None):
     ap.add_argument("--z-jitter", action="store_true",
                     help="jitter the starting lattice along z too (the LIGGGHTS deck keeps rows at equal z)")
     args = ap.parse_args(argv)
+    for name in ("measure", "spin", "settle", "profile"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and value >= (0.0 if name in ("settle", "profile") else 1e-9)):
+            ap.error(f"--{name} {value!r} is invalid: it must be {'>= 0' if name in ('settle', 'profile') else '> 0'} s")
     OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap, z_jitter=args.z_jitter)
     result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure,
                          profile=args.profile)

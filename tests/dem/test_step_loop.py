@@ -122,6 +122,10 @@ def test_the_kernel_profile_accounts_for_the_step_loop_and_is_off_by_default():
     sim.add_particles(np.stack([xx.ravel(), yy.ravel(), zz.ravel()], 1), R, "steel")
     sim.run(steps=200)
     assert sum(sim.kernel_profile().values()) == 0.0
+    from millsim._validation import InputError
+
+    with pytest.raises(InputError, match="profile = 'yes' is invalid"):
+        sim.profile = "yes"
     sim.profile = True
     t0 = time.perf_counter()
     sim.run(steps=400)

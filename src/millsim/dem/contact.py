@@ -53,7 +53,6 @@ from millsim.dem.contact_laws import (
     ROLLING_EPSD2,
     epsd_rolling_stiffness,
     hertz_normal_force,
-    hertz_secant_stiffness,
     hertz_tangential_damping,
     hertz_tangential_stiffness,
     hooke_stiffness_from_velocity,
@@ -94,8 +93,7 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
 
     # --- normal force and stiffnesses
     if normal_model == NORMAL_HERTZ:
-        f_n, s_n = hertz_normal_force(delta, delta_dot, y_eff, r_eff, m_eff, gamma_d)
-        k_n_secant = hertz_secant_stiffness(delta, y_eff, r_eff)
+        f_n, _, k_n_secant = hertz_normal_force(delta, delta_dot, y_eff, r_eff, m_eff, gamma_d)
         k_t = hertz_tangential_stiffness(delta, g_eff, r_eff)
         c_t = hertz_tangential_damping(k_t, m_eff, gamma_d)
     else:

@@ -54,22 +54,17 @@ def damping_ratio_from_restitution(e):
 
 
 @njit(cache=True, inline="always")
-def hertz_secant_stiffness(delta, y_eff, r_eff):
-    """Hertz's secant stiffness k_n = F_elastic / delta = 4/3 Y* sqrt(R* delta), N/m (Johnson 1985)."""
-    return 4.0 / 3.0 * y_eff * math.sqrt(r_eff * delta)
-
-
-@njit(cache=True, inline="always")
 def hertz_normal_force(delta, delta_dot, y_eff, r_eff, m_eff, gamma_d):
-    """Hertz-Mindlin normal force (N) and tangent normal stiffness S_n (N/m).
+    """Hertz-Mindlin normal force (N), tangent stiffness S_n and secant stiffness k_n (N/m).
 
-    F_n = 4/3 Y* sqrt(R* delta) delta + 2 sqrt(5/6) gamma_d sqrt(S_n m*) delta_dot,
+    F_n = k_n delta + 2 sqrt(5/6) gamma_d sqrt(S_n m*) delta_dot, k_n = 4/3 Y* sqrt(R* delta),
     S_n = 2 Y* sqrt(R* delta), gamma_d = -beta. Source: LIGGGHTS normal_model_hertz.h.
     """
-    s_n = 2.0 * y_eff * math.sqrt(r_eff * delta)
-    k_n = hertz_secant_stiffness(delta, y_eff, r_eff)
+    sqrt_rd = math.sqrt(r_eff * delta)
+    s_n = 2.0 * y_eff * sqrt_rd
+    k_n = 4.0 / 3.0 * y_eff * sqrt_rd
     c_n = 2.0 * math.sqrt(5.0 / 6.0) * gamma_d * math.sqrt(s_n * m_eff)
-    return k_n * delta + c_n * delta_dot, s_n
+    return k_n * delta + c_n * delta_dot, s_n, k_n
 
 
 @njit(cache=True, inline="always")

@@ -137,7 +137,7 @@ class Simulation:
         # with several causes counts in each), or the charge changed or was set up (Python side)
         self.rebuilds_by_cause = {"displacement": 0, "pair_pool": 0, "wall_pool": 0, "set_up_or_changed": 0}
         # with profile True, the wall time of each part of the step loop is summed here (s); see kernel_profile
-        self.profile = False
+        self._profile = False
         self._kernel_seconds = np.zeros(N_TIMERS)
         self._next_id = 0
         self._pending_index = None  # old row -> new row of a reordering the next rebuild must apply to contacts
@@ -583,7 +583,7 @@ class Simulation:
                               self.wall_angular_impulse, self.wall_work)
             done, reason, n_ev = run_block(n_steps - done_total, self.time_step, self.time, self.skin, self.model,
                                            particles, self._pairs, self._wall_contacts, loads, self._buffers,
-                                           self._event_buffer, 0, counters, self._kernel_seconds, self.profile)
+                                           self._event_buffer, 0, counters, self._kernel_seconds, self._profile)
             done_total += done
             self.step += done
             self.time += done * self.time_step
@@ -597,7 +597,7 @@ class Simulation:
             if reason in (STOP_REBUILD, STOP_FLUSH_AND_REBUILD):
                 t0 = time.perf_counter()
                 self._rebuild(in_run=True)
-                if self.profile:
+                if self._profile:
                     self._kernel_seconds[T_REBUILD] += time.perf_counter() - t0
         self.wall_contact_overflow += int(counters[C_WALL_CONTACTS_DROPPED])
         self.pair_contacts_dropped += int(counters[C_PAIR_CONTACTS_DROPPED])
@@ -674,6 +674,17 @@ class Simulation:
     def near_wall_count(self):
         """Particles listed as able to reach a wall before the next neighbour rebuild."""
         return int(self._wall_contacts.near.size) if self._ready else 0
+
+    @property
+    def profile(self):
+        """True: the step loop times each kernel (about 1 microsecond per kernel call); see :meth:`kernel_profile`."""
+        return self._profile
+
+    @profile.setter
+    def profile(self, on):
+        if not isinstance(on, (bool, np.bool_)):
+            raise InputError(f"profile = {on!r} is invalid: it must be True or False")
+        self._profile = bool(on)
 
     def kernel_profile(self):
         """Seconds spent so far in each part of the step loop while ``profile`` was on: pair forces, wall forces,
