@@ -2,18 +2,26 @@
 
 - fracture energy (Tavares & King 1998): :func:`breakage_probability`, :func:`fracture_energy_median`,
   :class:`FractureEnergyDistribution`;
-- damage (Tavares & King 2002): :func:`damage`, :func:`weakened_fracture_energy`;
+- damage (Tavares & King 2002): :func:`damage`, :func:`weakened_fracture_energy`; incremental damage above an
+  elastic threshold (Cleary & Morrison 2016): :func:`incremental_damage`;
 - energy split between two bodies: :func:`energy_split_stiffness`, :func:`energy_split_mass`;
 - progeny: :func:`t10_tavares`, :func:`t10_jk`, :class:`IncompleteBetaTn`, :class:`TabulatedTn`,
   :func:`appearance_function`, :func:`sample_fragments`;
 - surface breakage: :func:`abrasion_mass_loss`, :func:`abrasion_appearance`;
 - lab-test fitting: :func:`fit_fracture_energy`, :func:`fit_t10_tavares`, :func:`fit_t10_jk`;
 - the Lvov-Chitalov useful-energy method: :func:`nominal_breakage_energy`, :func:`grinding_efficiency`;
-- the ore library: :func:`load_ore`, :func:`list_ores`.
+- the ore library: :func:`load_ore`, :func:`list_ores`;
+- breakage inside the DEM (a plug-in of the engine, imported on its own): :mod:`millsim.breakage.in_dem`.
 """
 
-from millsim.breakage.damage import damage, damage_scalar, weakened_fracture_energy
-from millsim.breakage.energy_split import contact_stiffness_modulus, energy_split_mass, energy_split_stiffness
+from millsim.breakage.damage import damage, damage_scalar, incremental_damage, weakened_fracture_energy
+from millsim.breakage.energy_split import (
+    compliance,
+    compliance_share,
+    contact_stiffness_modulus,
+    energy_split_mass,
+    energy_split_stiffness,
+)
 from millsim.breakage.fitting import e50_by_size, fit_fracture_energy, fit_ta, fit_t10_jk, fit_t10_tavares
 from millsim.breakage.fracture_energy import (
     FractureEnergyDistribution,

@@ -69,10 +69,41 @@ def damage(impact_energy, fracture_energy, gamma):
     return float(out) if np.ndim(out) == 0 else out
 
 
+@njit(cache=True, inline="always")
+def incremental_damage_scalar(specific_energy, elastic_threshold, breakage_energy):
+    """Damage added by one stressing in the incremental model; njit scalar kernel shared by Python and the DEM.
+
+    dD = max(E_k - E_0, 0) / E_b: only the energy above the elastic threshold E_0 damages, and the body breaks
+    once the summed damage reaches 1 (linear, Miner-type accumulation). All in J/kg.
+    """
+    excess = specific_energy - elastic_threshold
+    if excess <= 0.0:
+        return 0.0
+    return excess / breakage_energy
+
+
+def incremental_damage(specific_energy, elastic_threshold, breakage_energy):
+    """Damage dD = max(E_k - E_0, 0) / E_b added by a stressing of specific energy E_k (J/kg).
+
+    E_0 (J/kg): the elastic threshold below which a collision leaves no damage; E_b (J/kg): the energy above the
+    threshold that the body absorbs, summed over its collisions, before it breaks (sum dD = 1). Here E_b is the
+    body's own fracture energy, drawn from the ore's distribution for its size.
+    Source: Cleary & Morrison (2016) and Morrison et al. (2011), the incremental damage of the pilot SAG mill
+    study (seed 004); the linear form as summarised in notes/models.md section 3 (the seed's text omits it).
+    """
+    require_nonnegative("specific_energy", specific_energy)
+    require_nonnegative("elastic_threshold", elastic_threshold)
+    require_positive("breakage_energy", breakage_energy)
+    excess = np.maximum(np.asarray(specific_energy, float) - np.asarray(elastic_threshold, float), 0.0)
+    out = excess / np.asarray(breakage_energy, float)
+    return float(out) if np.ndim(out) == 0 else out
+
+
 def weakened_fracture_energy(impact_energy, fracture_energy, gamma):
     """Fracture energy after a sub-critical impact, E_n = E_(n-1) (1 - D_n), J/kg; 0 when it broke."""
     d = damage(impact_energy, fracture_energy, gamma)
     return np.asarray(fracture_energy, float) * (1.0 - np.asarray(d)) if np.ndim(d) else float(fracture_energy) * (1.0 - d)
 
 
-__all__ = ["damage", "damage_scalar", "weakened_fracture_energy", "InputError"]
+__all__ = ["damage", "damage_scalar", "incremental_damage", "incremental_damage_scalar", "weakened_fracture_energy",
+           "InputError"]

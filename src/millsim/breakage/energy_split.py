@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, vectorize
 
 from millsim._validation import require_nonnegative, require_positive, require_range
 
@@ -12,6 +13,21 @@ def contact_stiffness_modulus(youngs_modulus, poisson_ratio):
     require_positive("youngs_modulus", youngs_modulus)
     require_range("poisson_ratio", poisson_ratio, -1.0, 0.5, low_open=True, high_open=True)
     return np.asarray(youngs_modulus, float) / (1.0 - np.asarray(poisson_ratio, float) ** 2)
+
+
+@njit(cache=True, inline="always")
+def compliance_share(compliance_1, compliance_2):
+    """Body 1's share c_1/(c_1 + c_2) of a collision's energy, c = (1 - nu^2)/Y its compliance (1/Pa; 0 rigid);
+    two rigid bodies share equally. njit scalar kernel shared by :func:`energy_split_stiffness` and the DEM."""
+    total = compliance_1 + compliance_2
+    if total > 0.0:
+        return compliance_1 / total
+    return 0.5
+
+
+def compliance(youngs_modulus, poisson_ratio):
+    """c = (1 - nu^2)/Y, 1/Pa: the compliance that sets a body's share of a collision's energy (0 when Y = inf)."""
+    return (1.0 - np.asarray(poisson_ratio, float) ** 2) / np.asarray(youngs_modulus, float)
 
 
 def energy_split_stiffness(energy, youngs_1, poisson_1, youngs_2, poisson_2):
@@ -26,17 +42,17 @@ def energy_split_stiffness(energy, youngs_1, poisson_1, youngs_2, poisson_2):
     """
     require_nonnegative("energy", energy)
     e = np.asarray(energy, float)
-    compliance = []
     for k, y, nu in ((1, youngs_1, poisson_1), (2, youngs_2, poisson_2)):
         require_positive(f"youngs_modulus_{k}", y, allow_inf=True)
         require_range(f"poisson_ratio_{k}", nu, -1.0, 0.5, low_open=True, high_open=True)
-        y = np.asarray(y, float)
-        compliance.append((1.0 - np.asarray(nu, float) ** 2) / y)  # 0 for a rigid body
-    c1, c2 = np.broadcast_arrays(*compliance)
-    total = c1 + c2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        share_1 = np.where(total > 0, c1 / np.where(total > 0, total, 1.0), 0.5)
+    share_1 = _compliance_share_ufunc(*np.broadcast_arrays(compliance(youngs_1, poisson_1),
+                                                            compliance(youngs_2, poisson_2)))
     return e * share_1, e * (1.0 - share_1)
+
+
+@vectorize(["float64(float64, float64)"], cache=True)
+def _compliance_share_ufunc(compliance_1, compliance_2):
+    return compliance_share(compliance_1, compliance_2)
 
 
 def energy_split_mass(energy, mass_1, mass_2):

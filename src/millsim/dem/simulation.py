@@ -123,6 +123,8 @@ class Simulation:
         self.check_every = int(check_every)
         self.sort_every = 25  # neighbour rebuilds between two locality sorts (particles drift slowly)
         self.state = ParticleState.empty()
+        # (radius m, material) of bodies that may appear later (fragments): the time step is chosen for them too
+        self.expected_bodies = []
         self.walls = []
         self.loggers = []
         self.events = CollisionEvents()
@@ -346,13 +348,29 @@ class Simulation:
         """The largest stable step (s): Rayleigh time (Hertz) or t_c/5 of the stiffest contact (linear)."""
         return self._time_step_estimates()[1]
 
+    def expect_bodies(self, radius, material):
+        """Choose the time step as if spheres of ``radius`` (m) and ``material`` were in the charge too (bodies
+        that appear later, such as the fragments of breakage), so that it need not fall during the run."""
+        if not (radius > 0 and math.isfinite(radius)):
+            raise InputError(f"radius = {radius!r} is invalid: it must be > 0 (m)")
+        self.materials.index(material)
+        self.expected_bodies.append((float(radius), material))
+        if self._ready and self.requested_time_step is None:
+            self.time_step = min(self.time_step, float(self._time_step_estimates()[0]))
+
     def _time_step_estimates(self):
         """(recommended, stability bound) in s, from the normal law's entry in the registry."""
         st = self.state
         dens, youngs, poisson = self.materials.property_arrays()
         _, rest, _, _, kn = self.materials.tables()
         y_eff, _ = pair_property_tables(youngs, poisson)
-        inputs = TimeStepInputs(st.radius, st.mass, st.material, [self.materials.index(w.material) for w in self.walls],
+        radius, mass, material = st.radius, st.mass, st.material
+        if self.expected_bodies:
+            r = np.array([b[0] for b in self.expected_bodies])
+            m = np.array([self.materials.index(b[1]) for b in self.expected_bodies], np.int64)
+            radius, material = np.concatenate([radius, r]), np.concatenate([material, m])
+            mass = np.concatenate([mass, dens[m] * 4.0 / 3.0 * math.pi * r**3])
+        inputs = TimeStepInputs(radius, mass, material, [self.materials.index(w.material) for w in self.walls],
                                 dens, youngs, poisson, rest, kn, y_eff, self.contact.characteristic_velocity,
                                 self.time_step_fraction)
         return NORMAL_LAWS[self.contact.normal].time_steps(inputs)
