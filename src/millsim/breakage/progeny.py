@@ -231,12 +231,15 @@ def sample_fragments(parent_mass_kg, parent_size_m, t10, density_kg_m3, min_frag
     """Split one parent particle into spherical fragments whose masses add up to the parent's exactly.
 
     The progeny distribution of :func:`progeny_cumulative` is cut into classes (``classes_per_octave``
-    per factor of 2 in size) from the parent size down to ``min_fragment_size_m``. Each class's mass is
-    shared equally by a whole number of fragments (the count drawn by stochastic rounding of mass over
-    the mass of a class-mean particle, at least one when the class holds that much); a class too light
-    for one fragment passes its mass to the next finer class. What is left below the minimum size goes
-    to the fines pool. Returns (fragment_masses_kg, fragment_sizes_m, fines_mass_kg), with
-    sum(fragments) + fines == parent mass to round-off.
+    per factor of 2 in size) from the parent size down to ``min_fragment_size_m``, taken coarse to fine. Each
+    class is offered its share of the mass still unassigned (the distribution of the classes left, rescaled to
+    what the coarser classes left over). A class offered at least one fragment of its mean size shares that mass
+    equally among a whole number of fragments (stochastic rounding of mass over the mass of a class-mean
+    particle, every fragment within the class). A lighter class makes one fragment of its mean size with the
+    probability of its mass over that fragment's. The rescaling is linear in what is left, so over many parents
+    every class, the coarse tail included, holds on average the mass the distribution gives it. What is left
+    below the minimum size goes to the fines. Returns (fragment_masses_kg, fragment_sizes_m, fines_mass_kg),
+    with sum(fragments) + fines == parent mass to round-off.
     """
     require_positive("parent_mass_kg", parent_mass_kg)
     require_positive("parent_size_m", parent_size_m)
@@ -250,27 +253,35 @@ def sample_fragments(parent_mass_kg, parent_size_m, t10, density_kg_m3, min_frag
     edges[-1] = min_fragment_size_m
     cum = progeny_cumulative(edges / parent_size_m, float(t10), tn_model)
     cum[0] = 1.0
-    class_mass = parent_mass_kg * (cum[:-1] - cum[1:])
+    share = np.append(cum[:-1] - cum[1:], cum[-1])  # the classes, then the fines
+    left_share = np.cumsum(share[::-1])[::-1]  # share of this class and all finer ones
     masses, sizes = [], []
-    carry = 0.0
+    left = float(parent_mass_kg)  # not yet given to a fragment
     for k in range(n_cls):
-        m_class = class_mass[k] + carry
+        if left <= 0.0 or left_share[k] <= 0.0:
+            break
+        m_class = left * share[k] / left_share[k]
         d_mean = math.sqrt(edges[k] * edges[k + 1])
         m_one = density_kg_m3 * math.pi * d_mean**3 / 6.0
+        if m_class < m_one:  # the coarse tail: one fragment of the class's mean size, now and then
+            if rng.random() < m_class / m_one and m_one <= left:
+                masses.append(m_one)
+                sizes.append(d_mean)
+                left -= m_one
+            continue
         expected = m_class / m_one
         count = int(math.floor(expected))
         if rng.random() < expected - count:
             count += 1
-        # no fragment lighter than the class's lower edge (so none falls below the minimum size)
+        # every fragment within its class: none lighter than the lower edge (so none falls below the minimum
+        # size), none heavier than the upper edge
         m_lower = density_kg_m3 * math.pi * edges[k + 1] ** 3 / 6.0
-        count = min(max(count, 1), int(math.floor(m_class / m_lower)))
-        if count == 0:
-            carry = m_class
-            continue
-        carry = 0.0
+        m_upper = density_kg_m3 * math.pi * edges[k] ** 3 / 6.0
+        count = min(max(count, 1, int(math.ceil(m_class / m_upper))), int(math.floor(m_class / m_lower)))
         m_each = m_class / count
         masses.extend([m_each] * count)
         sizes.extend([(6.0 * m_each / (math.pi * density_kg_m3)) ** (1.0 / 3.0)] * count)
+        left -= m_class
     masses = np.asarray(masses, float)
     fines = float(parent_mass_kg - masses.sum())
     if fines < 0.0:  # round-off only; never hand out more than the parent had

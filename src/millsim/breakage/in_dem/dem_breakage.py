@@ -133,6 +133,7 @@ class DemBreakage:
         self.replacements = 0  # rocks broken and replaced
         self.worn_out = 0  # rocks worn below the smallest fragment size
         self.fragments_inserted = 0
+        self.removed_ids = []  # ids of the rocks replaced or worn out, in the order they left
         self.abraded_kg = 0.0
         self.max_fragment_overlap = 0.0  # fraction of the smaller radius
         self.max_kinetic_energy_gain = None  # largest share of a parent's kinetic energy a replacement added
@@ -253,6 +254,7 @@ class DemBreakage:
                 self.abraded_kg += lost
         if remove:
             sim.remove_particles(remove)
+            self.removed_ids.extend(remove)
         for mat in sorted({m for m, *_ in new}):
             group = [g for g in new if g[0] == mat]
             ore = np.concatenate([np.full(len(g[3]), g[1], np.int32) for g in group])

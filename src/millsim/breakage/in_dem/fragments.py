@@ -30,7 +30,8 @@ def place_fragments(center, parent_radius, radii, rng, obstacle_offsets, obstacl
                     clearance=None, tries=64):
     """Places for spheres of ``radii`` (largest first) inside a sphere of ``parent_radius`` about ``center``.
 
-    Each fragment tries ``tries`` points drawn uniformly in the ball of radius R - r about the centre and takes
+    Each fragment tries ``tries`` points in the ball of radius R - r about the centre (half of them on its
+    surface, where a fragment touches the parent's surface and leaves the middle to the others) and takes
     the first at which it overlaps no obstacle (``obstacle_offsets`` from the centre with ``obstacle_radii``,
     the fragments placed before it included) by more than ``tolerance`` of the smaller radius, and at which
     ``clearance(points, radius)`` (how far it would reach into a wall, m) is at most ``tolerance`` of its
@@ -47,7 +48,11 @@ def place_fragments(center, parent_radius, radii, rng, obstacle_offsets, obstacl
         reach = max(parent_radius - r, 0.0)
         direction = rng.normal(size=(tries, 3))
         direction /= np.maximum(np.linalg.norm(direction, axis=1), 1e-300)[:, None]
-        points = direction * (reach * rng.random(tries) ** (1.0 / 3.0))[:, None]
+        # half the points on the inner sphere the fragment can reach (touching the parent's surface, which
+        # leaves the middle to the next ones), half anywhere in the ball
+        depth = rng.random(tries) ** (1.0 / 3.0)
+        depth[: tries // 2] = 1.0
+        points = direction * (reach * depth)[:, None]
         xs, rs = np.vstack(obs_x), np.concatenate(obs_r)
         ratio = np.zeros(tries)
         if rs.size:
