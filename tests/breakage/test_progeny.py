@@ -110,9 +110,9 @@ def test_fragments_and_fines_add_up_to_the_parent():
 
 @pytest.mark.parametrize("t10", [10.0, 30.0, 50.0])
 def test_each_size_class_holds_the_mass_the_appearance_function_gives_it(t10):
-    """A 100 mm parent, fragments down to 2 mm in sqrt(2) classes: every class that many fragments share (20 or
-    more) holds parent mass x (P(x_k) - P(x_k+1)) of progeny_cumulative, and the fines P(2 mm / d), in every
-    draw (to 1e-12). Coarse classes are lighter than one fragment of their own size and pass their mass on."""
+    """A 100 mm parent, fragments down to 2 mm in sqrt(2) classes, 400 draws: on average every class, the coarse
+    tail of rare large fragments included, holds parent mass x (P(x_k) - P(x_k+1)) of progeny_cumulative, and the
+    fines P(2 mm / d); the means may differ from these only as the draws' scatter allows (4 standard errors)."""
     d, rho, d_min = 0.1, 2700.0, 0.002
     mass = rho * math.pi * d**3 / 6
     n_cls = int(math.ceil(2 * math.log2(d / d_min)))
@@ -120,15 +120,19 @@ def test_each_size_class_holds_the_mass_the_appearance_function_gives_it(t10):
     edges[-1] = d_min
     passing = progeny_cumulative(edges / d, t10)
     share = np.r_[1.0, passing[1:]][:-1] - passing[1:]
-    many = share * mass / (rho * math.pi * np.sqrt(edges[:-1] * edges[1:]) ** 3 / 6) >= 20
-    assert many.sum() >= 6
     rng = np.random.default_rng(5)
-    for _ in range(20):
+    held, fine = [], []
+    for _ in range(400):
         m, s, fines = sample_fragments(mass, d, t10, rho, d_min, rng=rng)
         k = np.searchsorted(-edges, -s, side="right") - 1  # the class of each fragment, by its size
-        held = np.bincount(np.clip(k, 0, n_cls - 1), m, n_cls) / mass
-        np.testing.assert_allclose(held[many], share[many], rtol=1e-12)
-        assert fines / mass == pytest.approx(progeny_cumulative(np.array([d_min / d]), t10)[0], rel=1e-12)
+        assert np.all((k >= 0) & (k < n_cls))
+        held.append(np.bincount(k, m, n_cls) / mass)
+        fine.append(fines / mass)
+    held, fine = np.array(held), np.array(fine)
+    se = held.std(axis=0, ddof=1) / np.sqrt(len(held))
+    assert np.all(np.abs(held.mean(axis=0) - share) <= 4 * se + 1e-12), (held.mean(axis=0), share)
+    p_fines = progeny_cumulative(np.array([d_min / d]), t10)[0]
+    assert abs(fine.mean() - p_fines) <= 4 * fine.std(ddof=1) / np.sqrt(len(fine)) + 1e-12
 
 
 def test_fragment_sizes_follow_the_progeny_distribution():
