@@ -171,10 +171,25 @@ def _print_summary(result, output):
         ("spectra", f"{summary.spectra_revolutions} revolutions, dissipation / net power = "
                     f"{summary.energy_balance:.3f}"),
         ("ball-ball E80 (total)", f"{summary.E80_total_j.get('ball-ball') or float('nan'):.3g} J"),
+        *_breakage_rows(result.breakage_summary),
         ("results", str(output)),
     ]:
         table.add_row(label, value)
     console.print(table)
+
+
+def _breakage_rows(b):
+    """Summary lines of breakage inside the DEM (none without it)."""
+    if b is None:
+        return []
+    return [
+        ("breakage", f"{b['breakage_events']:,} rocks broken into {b['fragments_inserted']:,} fragments, "
+                     f"{b['damage_events']:,} damaging collisions, {b['worn_out_rocks']} rocks worn out"),
+        ("qualified mass", f"{b['qualified_mass_kg']:.3g} kg below {b['qualified_size_m'] * 1e3:g} mm "
+                           f"(fines {b['fines_kg']:.3g} kg, abraded {b['abraded_kg']:.3g} kg, waiting for a place "
+                           f"{b['pending_fragment_kg']:.3g} kg)"),
+        ("mass balance", f"{b['mass_balance_relative_error']:.1e} (rocks + pending + fines against the mass in)"),
+    ]
 
 
 @app.command()

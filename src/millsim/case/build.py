@@ -37,6 +37,7 @@ class MillModel:
     ball_filling: float = 0.0  # achieved J_b
     ore_filling: float = 0.0  # achieved ore bed filling
     z_belly: float = 0.0  # where the belly starts along the axis (the feed cone's length; 0: flat ends)
+    breakage: object = None  # millsim.breakage.in_dem.DemBreakage with a [breakage] section
 
     @property
     def angular_speed(self):
@@ -137,7 +138,9 @@ def build_mill(case: Case, place_charge=True) -> MillModel:
             drum.append(sim.add_wall(Plane(point, normal, liner.material, rotation=Rotation((0, 0, 0), (0, 0, 1), 0.0),
                                            name="end wall")))
     if not place_charge:
-        return MillModel(case, sim, drum, length, 0.0, 0.0, z_belly=z0)
+        model = MillModel(case, sim, drum, length, 0.0, 0.0, z_belly=z0)
+        model.breakage = attach_breakage(model)
+        return model
     check_charge_size(case)
     rng = np.random.default_rng(case.run.seed)
     diam, material, kind = [], [], []
@@ -173,7 +176,44 @@ def build_mill(case: Case, place_charge=True) -> MillModel:
                 sim.add_particles(pos[sel], diam[sel] / 2, m, particle_type=body_type(k))
     model = MillModel(case, sim, drum, length, z_belly=z0)
     model.update_fillings()
+    model.breakage = attach_breakage(model)
     return model
+
+
+class LinerClearance:
+    """How far (m) spheres at ``points`` of ``radius`` reach into the liner or past the belly's ends (a picklable
+    :func:`liner_penetration` for the fragments of breakage)."""
+
+    def __init__(self, model):
+        self.model = model
+
+    def __call__(self, points, radius):
+        return liner_penetration(self.model, points, radius)
+
+
+def attach_breakage(model: MillModel):
+    """Breakage inside the DEM for the case's [breakage] section (None without one), attached to the simulation."""
+    from millsim.bodies import BALL, ROCK
+    from millsim.breakage.in_dem import BreakageSettings, DemBreakage, OreBreakage
+
+    b = model.case.breakage
+    if b is None:
+        return None
+    case = model.case
+    ores = {}
+    for material, name in b.ores.items():
+        try:
+            ores[material] = OreBreakage.from_library(material, name, elastic_threshold=b.elastic_threshold,
+                                                      abrasion_rate=b.abrasion_rate)
+        except InputError as err:
+            raise InputError(f"breakage.ores.{material}: {err}") from None
+    moduli = {m: (y, case.materials[m].poisson_ratio) for m, y in b.moduli.items()}
+    seed = int(np.random.SeedSequence([case.run.seed, 2]).generate_state(1)[0])  # its own stream of the case seed
+    settings = BreakageSettings(ores, b.min_fragment_size or case.charge.ore_size_range[0], b.energy_measure, b.split,
+                                b.damage_model, b.minimum_energy, b.absorption_efficiency, b.qualified_size,
+                                b.interval, moduli, seed)
+    return DemBreakage(model.sim, settings, rock_type=ROCK, ball_type=BALL, clearance=LinerClearance(model),
+                       top_size_m=case.charge.ore_size_range[1])
 
 
 def estimated_body_count(case: Case):

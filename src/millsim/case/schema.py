@@ -49,6 +49,8 @@ Rate = _quantity("1/s")
 Area = _quantity("m2")
 VolumeRate = _quantity("m3/s")
 MassPerEnergy = _quantity("kg/J")
+Energy = _quantity("J")
+SpecificEnergy = _quantity("J/kg")
 TimeOrAuto = _time_or_auto()
 
 
@@ -471,6 +473,48 @@ class Grate(_Section):
         return self
 
 
+class Breakage(_Section):
+    """Breakage inside the DEM (millsim.breakage.in_dem): rocks carry a fracture energy, are damaged, break into
+    fragments and wear."""
+
+    ores: dict[str, str] = Field(description="breakable material -> its ore (library name, see millsim ores, or the "
+                                 "path of an ore TOML file with a [tavares] table), e.g. ore = \"seed002-sag-ore\"")
+    min_fragment_size: Length | None = Field(None, description="fragments and worn rocks below this size leave the "
+                                             "DEM for the fines account; none: the smallest rock of the charge",
+                                             json_schema_extra={"unit": "m"})
+    damage_model: Literal["tavares", "incremental"] = Field(
+        "tavares", description="tavares: damage by the Tavares & King equation, breakage at the fracture energy; "
+                               "incremental: damage (E - E0)/E_b above the elastic threshold, breakage at 1")
+    elastic_threshold: SpecificEnergy = Field("0 J/kg", description="incremental damage: E0, below which a "
+                                              "collision leaves no damage")
+    energy_measure: Literal["loading", "normal", "dissipated"] = Field(
+        "loading", description="the energy of a collision that stresses the bodies: the work of its loading phase, "
+                               "its normal dissipation, or all its dissipation")
+    split: Literal["stiffness", "mass"] = Field("stiffness", description="how a collision's energy is shared "
+                                                "between its bodies")
+    moduli: dict[str, Pressure] = Field(default_factory=dict, description="material -> real Young's modulus for "
+                                        "the split by stiffness, where the DEM's is softened",
+                                        json_schema_extra={"unit": "Pa"})
+    minimum_energy: Energy = Field("1e-4 J", description="collision energies a body takes below this do nothing")
+    absorption_efficiency: float = Field(1.0, gt=0.0, le=1.0, description="share of its energy a body absorbs")
+    abrasion_rate: MassPerEnergy = Field("0 kg/J", description="mass worn off a rock per joule of shear energy it "
+                                         "takes")
+    qualified_size: Length = Field("25 mm", description="the summary's qualified mass lies below this size")
+    interval: Time = Field("0.01 s", description="simulated time between replacement and abrasion steps")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if not self.ores:
+            raise ValueError("breakage.ores is empty: name the ore of each breakable material, e.g. ore = "
+                             "\"seed002-sag-ore\"")
+        self._require("breakage", positive=("min_fragment_size", "qualified_size", "interval"),
+                      nonnegative=("elastic_threshold", "minimum_energy", "abrasion_rate"))
+        for name, value in self.moduli.items():
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"breakage.moduli.{name} = {value!r} is invalid: it must be > 0 (Pa)")
+        return self
+
+
 class Case(_Section):
     """A mill run: the mill, its liner, how it turns, its charge, the materials and the run."""
 
@@ -488,6 +532,7 @@ class Case(_Section):
     pbm: Pbm | None = None
     feed: Feed | None = None
     grate: Grate | None = None
+    breakage: Breakage | None = None
 
     @model_validator(mode="after")
     def _check(self):
@@ -545,12 +590,32 @@ class Case(_Section):
                                  f"{what} diameters long ({3 * d_big:g} m; Rodriguez et al. 2018)")
             if sl > mill.length:
                 raise ValueError(f"mill.slice_length = {sl:g} m is longer than mill.length = {mill.length:g} m")
+        if self.breakage is not None:
+            self._check_breakage(names)
         kind, value = parse_speed("operation.speed", self.operation.speed)
         phi = value if kind == "fraction" else value / self.critical_speed_rpm()
         if not 0.0 < phi <= 1.5:
             raise ValueError(f"operation.speed = {self.operation.speed!r} is {phi:.3g} of critical: it must lie in "
                              f"(0, 1.5] of critical")
         return self
+
+    def _check_breakage(self, names):
+        b, charge = self.breakage, self.charge
+        for material in list(b.ores) + list(b.moduli):
+            if material not in names:
+                raise ValueError(f"breakage: material {material!r} is not defined; valid: {sorted(names)}")
+        if charge.ball_filling > 0 and charge.ball_material in b.ores:
+            raise ValueError(f"breakage.ores.{charge.ball_material}: the balls are made of {charge.ball_material!r}; "
+                             f"only rocks break: name the rocks' material ({charge.ore_material!r})")
+        if charge.ore_filling <= 0:
+            raise ValueError("breakage needs rocks: charge.ore_filling is 0")
+        if charge.ore_material not in b.ores:
+            raise ValueError(f"breakage.ores has no ore for the rocks' material {charge.ore_material!r}: add "
+                             f"{charge.ore_material} = \"seed002-sag-ore\" (or another ore of millsim ores)")
+        if b.min_fragment_size is not None and b.min_fragment_size > charge.ore_size_range[0] * (1 + 1e-9):
+            raise ValueError(f"breakage.min_fragment_size = {b.min_fragment_size * 1e3:.4g} mm is invalid: it must "
+                             f"not exceed the smallest rock ({charge.ore_size_range[0] * 1e3:.4g} mm), or fragments "
+                             f"would be larger than rocks that are whole")
 
     # --- derived quantities
     def critical_speed_rpm(self):
@@ -603,7 +668,8 @@ def _with_units(model):
         if isinstance(value, BaseModel):
             out[name] = _with_units(value)
         elif isinstance(value, dict):
-            out[name] = {k: _with_units(v) if isinstance(v, BaseModel) else v for k, v in value.items()}
+            out[name] = {k: _with_units(v) if isinstance(v, BaseModel) else format_quantity(v, unit) if unit else v
+                         for k, v in value.items()}
         elif isinstance(value, list) and value and isinstance(value[0], BaseModel):
             out[name] = [_with_units(v) for v in value]
         elif unit and isinstance(value, str):

@@ -27,7 +27,7 @@ class VTKFrameWriter:
     """Logger writing particles (``.vtu`` points) and every triangle-mesh wall (``.vtu`` triangles) per call.
 
     Point data of particles: radius (m), velocity (m/s, vector), speed (m/s), kind (0 ball, 1 rock),
-    component and particle id. Walls are written in their current rotated position. Both ``.pvd``
+    component, particle id and every numeric user column (the fracture energy and damage of breakage). Walls are written in their current rotated position. Both ``.pvd``
     indexes are rewritten after every frame, so a run that stops keeps a readable series.
     """
 
@@ -60,6 +60,9 @@ class VTKFrameWriter:
                     velocity=tuple(np.ascontiguousarray(vel[:, a]) for a in range(3)),
                     kind=st.particle_type.astype(np.float64), component=st.component.astype(np.float64),
                     particle_id=st.particle_id.astype(np.float64))
+        for name, values in st.columns.items():  # the layers' per-particle quantities (fracture energy, damage)
+            if values.dtype.kind in "fiub" and name not in data:
+                data[name] = np.ascontiguousarray(values, dtype=np.float64)
         stem = f"particles_{k:05d}"
         pointsToVTK(str(self.folder / stem), np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]),
                     np.ascontiguousarray(pos[:, 2]), data=data)

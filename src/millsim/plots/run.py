@@ -103,3 +103,7 @@ def plot_run(result, folder):
     fig.savefig(folder / "velocity_field.png", dpi=120)
     plt.close(fig)
     plot_class_spectra(result.spectra, folder / "energy_spectra.png")
+    if result.breakage is not None:
+        from millsim.plots.breakage import plot_breakage
+
+        plot_breakage(result.breakage, result.breakage_summary, folder)

@@ -288,6 +288,8 @@ class MillRun:
             sim.set_wall_angular_speed(w, speed)
         sim.time = float(data["time"])
         model.update_fillings()
+        if model.breakage is not None:
+            model.breakage.adopt_restored_rocks()
         rotating = bool(np.any(data["wall_angular_speed"] != 0))
         run = cls(case, output, model=model, observer=observer, case_file=f"(snapshot {path})",
                   protocol=default_protocol(case, start_time=sim.time, rotating=rotating))
@@ -397,9 +399,12 @@ class MillRun:
             model_cross_checks=checks, drive_input_power_kw=drive_kw)
         snapshot = ChargeSnapshot(sim.time, st.position.copy(), st.velocity.copy(), st.radius.copy(), st.particle_type.copy(),
                                   sim.wall_angle(model.drum_walls[0]))
+        breakage = model.breakage
         return RunResult(case=case, summary=summary, power=power.to_dataset(self._attrs()), spectra=spectra,
                          velocity_field=self.velocity.to_dataset(self._attrs()), snapshot=snapshot,
-                         averaging_started_s=since, toe_shoulder_rad=(toe, shoulder))
+                         averaging_started_s=since, toe_shoulder_rad=(toe, shoulder),
+                         breakage_summary=None if breakage is None else {**breakage.summary(), **self._attrs()},
+                         breakage=None if breakage is None else breakage.to_dataset(self._attrs()))
 
 
 def run_case(case, output=None, observer=None):

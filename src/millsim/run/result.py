@@ -91,10 +91,13 @@ class RunResult:
     snapshot: ChargeSnapshot
     averaging_started_s: float  # simulated time (s) from which power and spectra were averaged
     toe_shoulder_rad: tuple  # (toe, shoulder), NaN where the charge has none
+    breakage_summary: dict | None = None  # with a [breakage] section: the keys of breakage_summary.json
+    breakage: object = None  # and the breakage records over time (xarray.Dataset, breakage.nc)
 
     def to_folder(self, folder, figures=True):
         """Write the results folder: case.toml, summary.json, spectra.nc, spectra_summary.json, timeseries.nc,
-        velocity_field.nc and (``figures``) the PNG figures. Each file is written atomically."""
+        velocity_field.nc, with breakage breakage_summary.json and breakage.nc, and (``figures``) the PNG figures.
+        Each file is written atomically."""
         from millsim.io.atomic import write_json_atomic, write_text_atomic
         from millsim.spectra import write_spectra_netcdf, write_spectra_summary
 
@@ -106,6 +109,9 @@ class RunResult:
         write_spectra_summary(self.spectra, folder / "spectra_summary.json")
         write_json_atomic(folder / "summary.json", self.summary.to_dict())
         write_spectra_netcdf(self.velocity_field, folder / "velocity_field.nc")
+        if self.breakage is not None:
+            write_json_atomic(folder / "breakage_summary.json", self.breakage_summary)
+            write_spectra_netcdf(self.breakage, folder / "breakage.nc")
         if figures:
             from millsim.plots.run import plot_run
 

@@ -71,12 +71,11 @@ class DemBreakage:
     clearance: ``clearance(points (n, 3), radius) -> (n,)`` how far (m) a sphere there would reach into the
         walls (<= 0 clear); fragments keep within ``sim.placement_tolerance`` of their radius of it. None: the
         fragments are checked against the other bodies only.
-    size_classes_m: edges (m, coarse to fine) of the rock size distribution recorded over time; default a
-        sqrt(2) series from the largest rock down to the smallest fragment size.
+    top_size_m: the largest rock size the recorded size distribution covers (a sqrt(2) series from it down to
+        the smallest fragment size); default the largest rock now.
     """
 
-    def __init__(self, sim, settings: BreakageSettings, rock_type=1, ball_type=0, clearance=None,
-                 size_classes_m=None):
+    def __init__(self, sim, settings: BreakageSettings, rock_type=1, ball_type=0, clearance=None, top_size_m=None):
         self.sim = sim
         self.settings = settings
         self.rock_type = int(rock_type)
@@ -119,12 +118,11 @@ class DemBreakage:
         self._threshold = np.array([o.elastic_threshold for o in ores])
         self._abrasion_rate = np.array([o.abrasion_rate for o in ores])
         self.rng = np.random.default_rng(settings.seed)
-        top = float(2 * st.radius[rocks].max()) if rocks.any() else 10 * settings.min_fragment_size_m
-        if size_classes_m is None:
-            n = max(1, int(math.ceil(2 * math.log2(top / settings.min_fragment_size_m))))
-            size_classes_m = top * 2.0 ** (-np.arange(n + 1) / 2.0)
-            size_classes_m[-1] = min(size_classes_m[-1], settings.min_fragment_size_m)
-        self.size_edges = np.asarray(size_classes_m, float)
+        if top_size_m is None:
+            top_size_m = float(2 * st.radius[rocks].max()) if rocks.any() else 10 * settings.min_fragment_size_m
+        n = max(1, int(math.ceil(2 * math.log2(top_size_m / settings.min_fragment_size_m))))
+        self.size_edges = top_size_m * 2.0 ** (-np.arange(n + 1) / 2.0)
+        self.size_edges[-1] = min(self.size_edges[-1], settings.min_fragment_size_m)
         self.fines = FinesAccount(len(self.ore_names), settings.min_fragment_size_m)
         n_ores = len(self.ore_names)
         self.mass_in = np.zeros(n_ores)  # kg of rocks that entered (at their first replacement step or now)
@@ -174,6 +172,16 @@ class DemBreakage:
         st.columns[FRACTURE_ENERGY][fresh] = energy
         for name in (DAMAGE, EXCESS_ENERGY, BREAKAGE_ENERGY, SHEAR_ENERGY, ABRADED):
             st.columns[name][fresh] = 0.0
+
+    def adopt_restored_rocks(self):
+        """Count into the mass balance the rocks that came with their columns (a charge restored from a snapshot):
+        from now on they are the mass that entered."""
+        st = self.sim.state
+        ore = st.columns.get(ORE)
+        if ore is None:
+            return
+        for k in range(len(self.ore_names)):
+            self.mass_in[k] = float(st.mass[ore == k + 1].sum()) + self.pending_mass()[k] + self.fines.mass[k].sum()
 
     def _rows(self):
         """particle id -> row now (-1: gone); rebuilt only when the engine reordered or changed the particles."""
@@ -297,6 +305,18 @@ class DemBreakage:
 
         return find
 
+    def _obstacles_with(self, obstacles, center, reach, placed_x, placed_r):
+        """Offsets from ``center`` and radii of the bodies near it and of the fragments placed in this step (the
+        nearest periodic image of each)."""
+        off, rad = obstacles(center, reach)
+        if placed_x:
+            extra = np.asarray(placed_x, float).reshape(-1, 3) - center
+            if self.sim.periodic_z is not None:
+                period = self.sim.periodic_z[1] - self.sim.periodic_z[0]
+                extra[:, 2] -= period * np.round(extra[:, 2] / period)
+            off, rad = np.vstack([off, extra]), np.concatenate([rad, np.asarray(placed_r, float)])
+        return off, rad
+
     def _replace(self, row, obstacles, placed_x, placed_r, tol):
         """The fragments of the broken rock ``row``: drawn, placed inside it, moving with it; the rest pending or
         fines. Returns the groups to add."""
@@ -314,12 +334,8 @@ class DemBreakage:
         masses, sizes, fines = sample_fragments(mass, size_m, t10, rho, self.settings.min_fragment_size_m,
                                                 rng=self.rng)
         center = st.position[row].copy()
-        off, rad = obstacles(center, radius)
-        others = [off] + [x - center for x in placed_x]
-        others_r = [rad] + placed_r
-        offsets, worst = place_fragments(center, radius, sizes / 2, self.rng, np.vstack(others) if others else
-                                         np.zeros((0, 3)), np.concatenate(others_r) if others_r else np.zeros(0),
-                                         tol, clearance=self.clearance)
+        off, rad = self._obstacles_with(obstacles, center, radius, placed_x, placed_r)
+        offsets, worst = place_fragments(center, radius, sizes / 2, self.rng, off, rad, tol, clearance=self.clearance)
         ok = np.isfinite(offsets[:, 0])
         self.max_fragment_overlap = max(self.max_fragment_overlap, worst)
         fragment_inertia = 0.4 * masses[ok] * (sizes[ok] / 2) ** 2
@@ -351,11 +367,8 @@ class DemBreakage:
         out, still = [], []
         for group in self.pending:
             center = group["anchor"]
-            off, rad = obstacles(center, group["radius"])
-            others = [off] + [x[None, :] - center for x in placed_x]
-            others_r = [rad] + [np.array([r]) for r in placed_r]
-            offsets, worst = place_fragments(center, group["radius"], group["sizes"] / 2, self.rng,
-                                             np.vstack(others), np.concatenate(others_r), tol,
+            off, rad = self._obstacles_with(obstacles, center, group["radius"], placed_x, placed_r)
+            offsets, worst = place_fragments(center, group["radius"], group["sizes"] / 2, self.rng, off, rad, tol,
                                              clearance=self.clearance)
             ok = np.isfinite(offsets[:, 0])
             self.max_fragment_overlap = max(self.max_fragment_overlap, worst)
