@@ -122,7 +122,14 @@ class Record(Phase):
         run.velocity = VelocityField(case.mill.diameter / 2, run.model.length, n=40)
         sim.attach(run.velocity, every=every)
         store = run.output / "events.h5" if case.run.record_events and run.output is not None else None
+        size_classes = None
+        if run.model.breakage is not None:  # the classes reach down to the smallest fragment that may appear
+            from millsim.spectra.batcher import default_size_classes
+
+            d = 2 * sim.state.radius
+            size_classes = default_size_classes([d.min(), d.max(), run.model.breakage.settings.min_fragment_size_m])
         run.recorder = SpectraRecorder(sim, run.batch, mill_radius=case.mill.diameter / 2, store=store,
+                                       size_classes=size_classes,
                                        attrs=dict(case=case.name, case_hash=run.case_hash, seed=case.run.seed))
         return run.recorder.steps_for_batches(run.n_rev)
 

@@ -1,0 +1,55 @@
+"""The case's [breakage] section: bad input named, the demo's settings reach the DEM, results written."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from millsim._validation import InputError
+from millsim.case import build_mill, load_case
+
+DEMO = Path(__file__).parents[3] / "examples" / "breakage_demo.toml"
+
+
+def demo(**overrides):
+    return load_case(DEMO).with_overrides(overrides) if overrides else load_case(DEMO)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"breakage.ores": {"steel": "seed002-sag-ore", "ore": "demo-soft-ore"}}, "only rocks break"),
+    ({"breakage.ores": {"liner": "seed002-sag-ore"}}, "no ore for the rocks' material 'ore'"),
+    ({"breakage.min_fragment_size": "30 mm"}, "must not exceed the smallest rock"),
+    ({"breakage.abrasion_rate": "-1e-5 kg/J"}, "breakage.abrasion_rate"),
+    ({"breakage.ores": {}}, "breakage.ores is empty"),
+    ({"breakage.elastic_threshold": "-1 J/kg"}, "breakage.elastic_threshold"),
+    ({"breakage.moduli": {"ore": "0 Pa"}}, "breakage.moduli.ore"),
+    ({"breakage.damage_model": "weibull"}, "damage_model"),
+])
+def test_bad_breakage_input_names_the_field(overrides, message):
+    with pytest.raises(InputError, match=message):
+        demo(**overrides)
+
+
+def test_an_ore_that_is_not_in_the_library_is_refused_with_the_valid_names():
+    with pytest.raises(InputError, match=r"breakage.ores.ore: .*valid names: .*seed002-sag-ore"):
+        build_mill(demo(**{"breakage.ores": {"ore": "granite"}}))
+
+
+def test_the_demo_case_gives_each_rock_its_fracture_energy_and_writes_back_its_units():
+    case = demo()
+    text = case.resolved_toml()
+    assert 'ore = "50000 MPa"' in text and 'abrasion_rate = "2e-05 kg/J"' in text
+    assert load_case(text).breakage == case.breakage
+    model = build_mill(case)
+    bk, st = model.breakage, model.sim.state
+    rocks = st.particle_type == 1
+    assert bk is not None and rocks.sum() > 100
+    energy = st.columns["fracture_energy_j_per_kg"][rocks]
+    d_mm = 2e3 * st.radius[rocks]
+    e50 = 11.2 * (1 + (4.3 / d_mm) ** 1.28)  # demo-soft-ore: E50(d) of seed 002's law at e_inf 11.2 J/kg
+    import numpy as np
+
+    ratio = np.log(energy / e50)
+    assert abs(np.median(ratio)) < 0.1 and ratio.std() == pytest.approx(0.46, rel=0.15)  # lognormal, sigma 0.46
+    assert model.sim.expected_bodies == [(0.005, "ore")]
+    assert json.dumps(bk.summary())  # plain data
