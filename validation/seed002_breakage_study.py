@@ -1,17 +1,19 @@
 """Seed 002's parameter study with breakage inside the DEM: qualified mass (below 25 mm) and power of the
 5250 x 500 mm SAG mill against speed, fill and ball ratio (its Table 4 series, Figures 6 and 7).
 
-    python validation/seed002_breakage_study.py OUT [--series speed,fill,balls] [--simulated 5] [--settle 1]
-                                                [--values 65,75,80,85,90]
+    python validation/seed002_breakage_study.py OUT [--series speed,fill,balls] [--simulated 4] [--settle 0.5]
+                                                [--values 65,75,80,85,90] [--min-fragment-size 50mm]
 
 The case is examples/sag_5250x500_seed002.toml (25 trapezoidal lifters, Tables 2-3 collision and material
 parameters, moduli softened to 1 GPa for the DEM) with a [breakage] section: the seed 002 ore (Table 1:
 E_inf 44.9 J/kg, d0 4.3 mm, phi 1.28, sigma 0.46, gamma 3, A 60.4, b' 0.051, E_min 1e-4 J), the energy split by
 the paper's real moduli (Table 3's shear moduli at Poisson 0.3: steel 182 GPa, rock 26 MPa, liner 177 GPa), and
-fragments kept in the DEM down to the qualified size, 25 mm: what breaks below it is the qualified product, in
-the fines account. Series (Table 4): speed 65-90 % of critical at 30 % fill and 10 % balls; fill 5-30 % at
+fragments kept in the DEM down to ``--min-fragment-size`` (default 50 mm, the smallest rock: the time step
+stays that of the charge; 25 mm, the qualified size, halves it): what breaks below it goes to the fines account,
+whose share below 25 mm is qualified product. Series (Table 4): speed 65-90 % of critical at 30 % fill and 10 % balls; fill 5-30 % at
 75 % and 10 % balls; ball ratio 14-65 % at 75 % and 30 % fill. The paper simulates 60 s per point; here
-``--simulated`` s (default 5) after ``--settle`` s at rest, which shows the trend, not the 60 s masses.
+``--simulated`` s (default 4, the first 1 s the warm-up) after ``--settle`` s at rest, which shows the trend,
+not the 60 s masses.
 Each point runs through the run layer (millsim.run.run_case) into OUT/SERIES_VALUE; the table of all points
 goes to OUT/seed002_breakage_study.json and the figure to OUT/seed002_breakage_study.png.
 """
@@ -32,7 +34,7 @@ SERIES = {  # Table 4 of seed 002
     "balls": [14, 20, 30, 40, 50, 65],  # % of the fill that is steel, at 75 %, 30 % fill
 }
 BREAKAGE = {"breakage": {
-    "ores": {"ore": "seed002-sag-ore"}, "min_fragment_size": "25 mm", "qualified_size": "25 mm",
+    "ores": {"ore": "seed002-sag-ore"}, "qualified_size": "25 mm",
     "moduli": {"steel": "182 GPa", "ore": "26 MPa", "liner": "176.8 GPa"}, "minimum_energy": "1e-4 J"}}
 
 
@@ -55,14 +57,16 @@ def main(argv=None):
     parser.add_argument("out", type=Path)
     parser.add_argument("--series", default="speed")
     parser.add_argument("--values", default=None, help="values of a single series, comma separated")
-    parser.add_argument("--simulated", type=float, default=5.0)
-    parser.add_argument("--settle", type=float, default=1.0)
+    parser.add_argument("--simulated", type=float, default=4.0)
+    parser.add_argument("--settle", type=float, default=0.5)
+    parser.add_argument("--min-fragment-size", default="50 mm")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     table_path = args.out / "seed002_breakage_study.json"
     rows = json.loads(table_path.read_text()) if table_path.exists() else []
     done = {(r["series"], r["value"]) for r in rows}
-    base = load_case(CASE).with_overrides(BREAKAGE)
+    base = load_case(CASE).with_overrides(BREAKAGE).with_overrides(
+        {"breakage.min_fragment_size": args.min_fragment_size})
     for series in args.series.split(","):
         values = [float(v) for v in args.values.split(",")] if args.values else SERIES[series]
         for value in values:

@@ -125,8 +125,8 @@ class DemBreakage:
         self.size_edges[-1] = min(self.size_edges[-1], settings.min_fragment_size_m)
         self.fines = FinesAccount(len(self.ore_names), settings.min_fragment_size_m)
         n_ores = len(self.ore_names)
-        self.mass_in = np.zeros(n_ores)  # kg of rocks that entered (at their first replacement step or now)
-        self.pending = []  # fragments that found no place yet: dicts of masses, sizes, ore, material, anchor id
+        self.mass_in = np.zeros(n_ores)  # kg of rocks that entered the charge (now, or when they were added)
+        self.pending = []  # fragments that found no place yet: masses, sizes, ore, material, where the parent broke
         self.counts = np.zeros((N_OUTCOMES, N_CLASSES), np.int64)  # collisions taken up, since the start
         self.replacements = 0  # rocks broken and replaced
         self.worn_out = 0  # rocks worn below the smallest fragment size
