@@ -104,6 +104,6 @@ def plot_run(result, folder):
     plt.close(fig)
     plot_class_spectra(result.spectra, folder / "energy_spectra.png")
     if result.breakage is not None:
-        from millsim.plots.breakage import plot_breakage
+        from millsim.plots.dem_breakage import plot_breakage
 
         plot_breakage(result.breakage, result.breakage_summary, folder)

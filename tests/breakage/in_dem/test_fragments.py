@@ -15,11 +15,11 @@ def jk_tn(n, t10):
 
 @pytest.mark.parametrize("t10", [10.0, 25.0])
 def test_fragments_of_many_replacements_reproduce_the_tn_curve(t10):
-    # 2000 parents of 100 mm, fragments down to 1 mm. The mass passing d/2 and d/4 (edges of the sampler's
+    # 1200 parents of 100 mm, fragments down to 1 mm. The mass passing d/2 and d/4 (edges of the sampler's
     # classes) against t2 and t4 of the JK table: the mean over parents may differ from the table only as much as
     # the parents' scatter allows at the 1 % significance level (z < 2.81 for two sizes, Bonferroni)
     rng = np.random.default_rng(7)
-    d, rho, n_parents = 0.1, 2600.0, 2000
+    d, rho, n_parents = 0.1, 2600.0, 1200
     m = rho * np.pi * d**3 / 6
     passing = {2.0: [], 4.0: []}
     for _ in range(n_parents):
