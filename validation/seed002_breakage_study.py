@@ -95,7 +95,8 @@ def plot(rows, path):
     series = [s for s in SERIES if any(r["series"] == s for r in rows)]
     if not series:
         return
-    fig, axes = plt.subplots(2, len(series), figsize=(4 * len(series), 6), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(2, len(series), figsize=(max(5.5, 4 * len(series)), 6), squeeze=False,
+                             constrained_layout=True)
     label = {"speed": "speed (% of critical)", "fill": "fill (% of mill volume)", "balls": "steel ball ratio (%)"}
     for k, name in enumerate(series):
         pts = sorted((r for r in rows if r["series"] == name), key=lambda r: r["value"])
@@ -104,7 +105,7 @@ def plot(rows, path):
         axes[0, k].set(ylabel=f"qualified mass < 25 mm after {pts[0]['simulated_s']:g} s (kg)", xlabel=label[name])
         axes[1, k].plot(x, [r["net_power_kw"] for r in pts], "s-", color="C1")
         axes[1, k].set(ylabel="net power (kW)", xlabel=label[name])
-    fig.suptitle("5250 x 500 mm SAG mill with breakage inside the DEM (seed 002 Figures 6-7)")
+    fig.suptitle("5250 x 500 mm SAG mill, breakage inside the DEM\n(as seed 002 Figures 6-7)", fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
