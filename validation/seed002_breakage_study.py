@@ -33,6 +33,7 @@ SERIES = {  # Table 4 of seed 002
     "fill": [5, 10, 15, 20, 25, 30],  # % of the mill volume, at 75 %, 10 % balls
     "balls": [14, 20, 30, 40, 50, 65],  # % of the fill that is steel, at 75 %, 30 % fill
 }
+BASE = {"speed": 75.0, "fill": 30.0, "balls": 10.0}  # the point every series passes through (Table 4)
 BREAKAGE = {"breakage": {
     "ores": {"ore": "seed002-sag-ore"}, "qualified_size": "25 mm",
     "moduli": {"steel": "182 GPa", "ore": "26 MPa", "liner": "176.8 GPa"}, "minimum_energy": "1e-4 J"}}
@@ -65,6 +66,7 @@ def main(argv=None):
     table_path = args.out / "seed002_breakage_study.json"
     rows = json.loads(table_path.read_text()) if table_path.exists() else []
     done = {(r["series"], r["value"]) for r in rows}
+    done |= {(other, BASE[other]) for r in rows for other in BASE if r["value"] == BASE[r["series"]]}
     base = load_case(CASE).with_overrides(BREAKAGE).with_overrides(
         {"breakage.min_fragment_size": args.min_fragment_size})
     for series in args.series.split(","):
@@ -99,7 +101,9 @@ def plot(rows, path):
                              constrained_layout=True)
     label = {"speed": "speed (% of critical)", "fill": "fill (% of mill volume)", "balls": "steel ball ratio (%)"}
     for k, name in enumerate(series):
-        pts = sorted((r for r in rows if r["series"] == name), key=lambda r: r["value"])
+        # the base point of any series is a point of this one too
+        base = [{**r, "value": BASE[name]} for r in rows if r["series"] != name and r["value"] == BASE[r["series"]]]
+        pts = sorted([r for r in rows if r["series"] == name] + base[:1], key=lambda r: r["value"])
         x = [r["value"] for r in pts]
         axes[0, k].plot(x, [r["qualified_mass_kg"] for r in pts], "o-")
         axes[0, k].set(ylabel=f"qualified mass < 25 mm after {pts[0]['simulated_s']:g} s (kg)", xlabel=label[name])
