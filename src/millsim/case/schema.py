@@ -509,6 +509,9 @@ class Breakage(_Section):
                              "\"seed002-sag-ore\"")
         self._require("breakage", positive=("min_fragment_size", "qualified_size", "interval"),
                       nonnegative=("elastic_threshold", "minimum_energy", "abrasion_rate"))
+        if self.interval > 1.0:
+            raise ValueError(f"breakage.interval = {self.interval:g} s is invalid: it must lie in (0, 1] s (a broken "
+                             f"rock waits up to that long for its fragments)")
         for name, value in self.moduli.items():
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"breakage.moduli.{name} = {value!r} is invalid: it must be > 0 (Pa)")

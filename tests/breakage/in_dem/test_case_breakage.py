@@ -24,6 +24,9 @@ def demo(**overrides):
     ({"breakage.elastic_threshold": "-1 J/kg"}, "breakage.elastic_threshold"),
     ({"breakage.moduli": {"ore": "0 Pa"}}, "breakage.moduli.ore"),
     ({"breakage.damage_model": "weibull"}, "damage_model"),
+    ({"breakage.interval": "0 s"}, "breakage.interval"),
+    ({"breakage.interval": "5 s"}, r"breakage.interval .* \(0, 1\] s"),
+    ({"breakage.absorption_efficiency": 1.5}, "absorption_efficiency"),
 ])
 def test_bad_breakage_input_names_the_field(overrides, message):
     with pytest.raises(InputError, match=message):

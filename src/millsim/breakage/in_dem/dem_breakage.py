@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from millsim._validation import InputError
+from millsim.breakage.energy_split import compliance
 from millsim.breakage.in_dem.fines import FinesAccount
 from millsim.breakage.in_dem.fragments import breakage_t10, fragment_velocities, place_fragments
 from millsim.breakage.in_dem.kernel import (
@@ -111,7 +112,7 @@ class DemBreakage:
         y, nu = youngs.copy(), poisson.copy()
         for name, (modulus, ratio) in settings.moduli.items():
             y[sim.materials.index(name)], nu[sim.materials.index(name)] = modulus, ratio
-        self._compliance = (1.0 - nu**2) / y
+        self._compliance = compliance(y, nu)
         self._wall_material = np.array([sim.materials.index(w.material) for w in sim.walls] or [0], np.int64)
         ores = settings.ores.values()
         self._gamma = np.array([o.gamma for o in ores])
