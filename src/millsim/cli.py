@@ -439,6 +439,126 @@ def simulate(
         raise typer.BadParameter(str(err)) from None
 
 
+class _SweepProgress:
+    """Points done, running and failed, and the time left, on a progress bar (a plain line per point elsewhere)."""
+
+    def __init__(self, bar):
+        self.bar, self.task = bar, None
+
+    def started(self, n_points, n_to_run, workers):
+        self.task = self.bar.add_task("points", total=n_to_run, info=f"on {workers} worker(s)")
+
+    def progress(self, done, running, failed, left, seconds_left):
+        eta = "" if seconds_left is None else f", about {seconds_left / 60:.1f} min left"
+        self.bar.update(self.task, completed=done + failed,
+                             info=f"{done} done, {running} running, {failed} failed, {left} to go{eta}")
+
+    def point_finished(self, label, status, wall_s, error=None):
+        took = "" if wall_s is None else f" in {wall_s:.0f} s"
+        if status == "failed":
+            console.print(f"[red]{label} failed[/]{took}: {error}", soft_wrap=True)
+        elif not console.is_terminal:
+            console.print(f"{label} done{took}")
+
+
+@app.command()
+def sweep(
+    sweep_file: Path = typer.Argument(..., help="sweep file (TOML): a base case, axes, a design (see docs/sweeps.md)"),
+    output: Path = typer.Option(Path("millsim-sweep"), "--output", "-o", help="sweep folder (run again to resume)"),
+    workers: int = typer.Option(None, help="local worker processes (default: the sweep file's, else min(points, "
+                                           "cores))"),
+    threads: int = typer.Option(None, help="Numba threads per worker (default: cores // workers)"),
+    scheduler: str = typer.Option(None, help="address of a running Dask scheduler (a cluster) instead of local "
+                                             "workers"),
+    figures: bool = typer.Option(True, help="write the sweep's figures"),
+):
+    """Run every point of a sweep (a base case over axes of case fields) on Dask, each point a normal run in
+    DIR/points/, and write the table DIR/sweep.parquet and figures. Run it again on the same folder to go on:
+    finished points are skipped, points stopped halfway resume from their checkpoints, failed ones run again."""
+    from millsim._validation import InputError
+    from millsim.sweep import load_sweep, run_sweep
+
+    try:
+        spec, root = load_sweep(sweep_file)
+    except InputError as err:
+        raise typer.BadParameter(str(err), param_hint="SWEEP_FILE") from None
+    given = {k: v for k, v in (("workers", workers), ("threads_per_worker", threads), ("scheduler", scheduler))
+             if v is not None}
+    if given:
+        from millsim.sweep import Cluster
+
+        try:
+            cluster = _validated_cluster(Cluster, {**spec.cluster.model_dump(), **given})
+        except InputError as err:
+            raise typer.BadParameter(str(err)) from None
+        spec = spec.model_copy(update={"cluster": cluster})
+    console.print(f"[bold]millsim {millsim.__version__}[/]: sweep {spec.sweep.name or sweep_file.name} "
+                  f"({spec.sweep.design}) into {output}")
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
+                  console=console, transient=False) as progress:
+        try:
+            result = run_sweep(spec, output, root=root, spec_text=sweep_file.read_text(),
+                               observer=_SweepProgress(progress), figures=figures)
+        except InputError as err:
+            progress.stop()
+            console.print(f"[bold red]error[/]: {err}", soft_wrap=True)
+            raise typer.Exit(code=1) from None
+    table = result.table
+    inputs = table.attrs.get("inputs", [])
+    shown = Table(title=f"millsim sweep: {len(table)} points ({result.ran} run now, {result.skipped} done before)")
+    for column in ["point", "status", *inputs, "net_power_kw", "toe_angle_deg", "shoulder_angle_deg"]:
+        if column in table.columns:
+            shown.add_column(column, overflow="fold")
+    for _, row in table.iterrows():
+        shown.add_row(*[_cell(row[c.header]) for c in shown.columns])
+    console.print(shown)
+    console.print(f"table: {output / 'sweep.parquet'}; each point's results: {output / 'points'}")
+    if result.failed:
+        console.print(f"[red]{result.failed} point(s) failed[/]: see their error.json; run the sweep again to retry")
+        raise typer.Exit(code=4)
+
+
+def _validated_cluster(cluster_type, data):
+    from pydantic import ValidationError
+
+    from millsim._validation import InputError
+
+    try:
+        return cluster_type.model_validate(data)
+    except ValidationError as err:
+        e = err.errors()[0]
+        name = {"threads_per_worker": "threads"}.get(str(e["loc"][0]), str(e["loc"][0]))
+        raise InputError(f"--{name} = {e.get('input')!r} is invalid: {e['msg']}") from None
+
+
+def _cell(value):
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+@app.command("sweep-plot")
+def sweep_plot(
+    folder: Path = typer.Argument(..., help="a sweep folder (millsim sweep -o DIR)"),
+    output: str = typer.Argument(..., help="the column to plot, e.g. net_power_kw or collision_frequency_per_s."
+                                           "ball-ball"),
+    against: str = typer.Option(..., "--against", "-x", help="the input on the x axis, e.g. operation.speed"),
+    group: str = typer.Option(None, "--group", "-g", help="one line per value of this input"),
+    figure: Path = typer.Option(None, "--figure", "-f", help="the PNG to write (default: DIR/sweep_OUTPUT.png)"),
+):
+    """Plot any output of a sweep's table against any input."""
+    from millsim._validation import InputError
+    from millsim.plots.sweep import plot_output_against_input
+    from millsim.sweep import read_table
+
+    path = figure or folder / f"sweep_{output.replace('.', '_')}.png"
+    try:
+        plot_output_against_input(read_table(folder), output, against, path, group=group)
+    except InputError as err:
+        raise typer.BadParameter(str(err)) from None
+    console.print(f"wrote {path}")
+
+
 @app.command()
 def ores():
     """List the ores of the breakage library and their sources."""

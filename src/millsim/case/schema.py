@@ -302,6 +302,8 @@ class Run(_Section):
     vtk_every: Time | None = Field("0.1 s", description="ParaView frames every this long; 0 s: no frames",
                                    json_schema_extra={"unit": "s"})
     record_events: bool = False
+    figures: bool = Field(True, description="write the PNG figures into the results folder (a sweep of many "
+                                            "points may leave them out)")
     checkpoint_every: Time | None = Field("1 s", description="simulated time between checkpoints; none: no "
                                                              "checkpoints (runs that record events write none)",
                                           json_schema_extra={"unit": "s"})

@@ -14,8 +14,8 @@ from pathlib import Path
 from millsim._validation import InputError
 from millsim.io.atomic import atomic_path
 
-FORMAT = 4  # 4: a millsim.run.MillRun whose engine may expect bodies (breakage inside the DEM) and whose model
-# may carry a DemBreakage; 3: the engine keeps its model and state in named structures
+FORMAT = 5  # 5: cases have run.figures; 4: a millsim.run.MillRun whose engine may expect bodies (breakage inside
+# the DEM) and whose model may carry a DemBreakage; 3: the engine keeps its model and state in named structures
 
 
 def write_checkpoint(path, obj, version):

@@ -174,7 +174,7 @@ class MillRun:
         self.wall_s += time.perf_counter() - t_wall
         self._result = self._make_result()
         if self.output is not None:
-            self._result.to_folder(self.output)
+            self._result.to_folder(self.output, figures=self.case.run.figures)
             self.write_snapshot(self.output / "snapshot.h5")
             self.checkpoint_path.unlink(missing_ok=True)  # the run is complete: its results replace it
         self.observer.finished(self)
@@ -385,6 +385,7 @@ class MillRun:
             ball_filling=model.ball_filling, ore_filling=model.ore_filling, time_step_s=sim.time_step,
             simulated_s=rs.simulated, warmup_s=self.warmup_s, warmup="auto" if rs.warmup == "auto" else "fixed",
             warmup_reached_steady=None if rs.warmup != "auto" else self.warmup_steady, wall_s=self.wall_s,
+            numba_threads=sim.n_threads,
             speed_fraction_critical=case.speed_fraction_critical(), steady_state_at_s=steady_at,
             toe_angle_deg=math.degrees(toe) if math.isfinite(toe) else None,
             shoulder_angle_deg=math.degrees(shoulder) if math.isfinite(shoulder) else None,

@@ -33,6 +33,7 @@ class RunSummary:
     warmup: str  # "auto" or "fixed"
     warmup_reached_steady: bool | None
     wall_s: float
+    numba_threads: int  # the numbers are reproducible for one seed and one thread count
     speed_fraction_critical: float
     steady_state_at_s: float | None
     toe_angle_deg: float | None
