@@ -67,12 +67,13 @@ def _check_same_sweep(folder, points):
                          f"choose another output folder")
 
 
-def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=None, figures=True):
+def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=None, figures=True,
+              connect_timeout_s=10.0):
     """Run every point of ``spec`` (a :class:`~millsim.sweep.spec.SweepSpec`) not yet done in ``output``;
     returns a :class:`SweepResult` and writes the table and figures.
 
     Points run on ``client`` (a ``distributed.Client``) if given, else as ``spec.cluster`` says: a scheduler's
-    address, or a LocalCluster here. Finished points are skipped; a point stopped halfway goes on from its
+    address (given ``connect_timeout_s`` to answer), or a LocalCluster here. Finished points are skipped; a point stopped halfway goes on from its
     checkpoint; a failed point is recorded with its error (and tried again by the next run of the sweep). Every
     point is checked against the base case before any runs.
     """
@@ -97,7 +98,7 @@ def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=N
     skipped = len(points) - len(todo)
     failed = 0
     if todo:
-        failed = _run_on_dask(spec, todo, cases, point_dir, client, observer)
+        failed = _run_on_dask(spec, todo, cases, point_dir, client, observer, connect_timeout_s)
     table = sweep_table(folder, points)
     write_table(table, folder / "sweep.parquet")
     if figures:
@@ -107,12 +108,13 @@ def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=N
     return SweepResult(table, folder, len(todo), skipped, failed)
 
 
-def _run_on_dask(spec, todo, cases, point_dir, client, observer):
+def _run_on_dask(spec, todo, cases, point_dir, client, observer, connect_timeout_s):
     import distributed
 
     from millsim.sweep.cluster import sweep_client
 
-    with sweep_client(spec.cluster, len(todo), client=client) as (dask_client, threads):
+    with sweep_client(spec.cluster, len(todo), client=client, connect_timeout_s=connect_timeout_s) as \
+            (dask_client, threads):
         workers = len(dask_client.scheduler_info().get("workers", {})) or 1
         observer.started(len(todo), len(todo), workers)
         futures = {}
