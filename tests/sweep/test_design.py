@@ -150,3 +150,31 @@ def test_numbers_with_units_split_as_the_table_holds_them():
     assert split_quantity("1.5e-3 m") == (0.0015, "m")
     assert split_quantity(0.3) == (0.3, "")
     assert split_quantity("hertz") == (None, "hertz")
+
+
+def test_fields_that_move_together_are_one_axis():
+    spec, _ = load_sweep("""
+[[axes]]
+field = "operation.speed"
+values = ["70 %Nc", "80 %Nc"]
+[[axes]]
+fields = ["charge.ball_filling", "charge.ore_filling"]
+values = [[0.01, 0.09], [0.03, 0.27]]
+""")
+    points = sweep_points(spec)
+    assert [p.inputs for p in points][:2] == [
+        {"operation.speed": "70 %Nc", "charge.ball_filling": 0.01, "charge.ore_filling": 0.09},
+        {"operation.speed": "70 %Nc", "charge.ball_filling": 0.03, "charge.ore_filling": 0.27}]
+    assert len(points) == 4
+    with pytest.raises(InputError, match=r"each value is a list of 2 \(one for each of fields\), got 0.01"):
+        load_sweep('[[axes]]\nfields = ["charge.ball_filling", "charge.ore_filling"]\nvalues = [0.01]')
+
+
+@pytest.mark.parametrize("name, n", [("sweep_demo", 4), ("sweep_seed002_speed_fill", 36), ("sweep_pilot_seed000", 4)])
+def test_the_example_sweeps_expand_to_valid_cases(name, n):
+    from pathlib import Path
+
+    from millsim.sweep import base_case
+
+    spec, root = load_sweep(Path(__file__).parents[2] / "examples" / f"{name}.toml")
+    assert len(sweep_points(spec, base_case(spec, root))) == n

@@ -45,7 +45,13 @@ def base_case(spec, root):
 
 
 def _grid(axes):
-    return [dict(zip([a.field for a in axes], combo)) for combo in itertools.product(*(a.values for a in axes))]
+    points = []
+    for combo in itertools.product(*(a.values for a in axes)):
+        point = {}
+        for axis, value in zip(axes, combo):
+            point.update(axis.settings(value))
+        points.append(point)
+    return points
 
 
 def _latin_hypercube(axes, samples, seed):

@@ -56,9 +56,11 @@ class _Section(BaseModel):
 
 
 class Axis(_Section):
-    """One case field varied: ``values`` (grid), or ``low`` and ``high`` (Latin hypercube)."""
+    """One case field varied: ``values`` (grid), or ``low`` and ``high`` (Latin hypercube). Fields that move
+    together (a fill of balls and ore in a fixed ratio) are one axis: ``fields`` and a list of values for each."""
 
-    field: str = Field(description="dotted case field, e.g. \"operation.speed\"")
+    field: str | None = Field(None, description="dotted case field, e.g. \"operation.speed\"")
+    fields: list[str] | None = Field(None, description="grid: fields that move together; each value a list")
     values: list[Any] | None = Field(None, description="grid: the values, written as in a case file")
     low: float | str | None = Field(None, description="latin_hypercube: lower end, e.g. \"65 %Nc\"")
     high: float | str | None = Field(None, description="latin_hypercube: upper end, in the unit of low")
@@ -67,12 +69,22 @@ class Axis(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        if not self.field or self.field.strip() != self.field:
-            raise ValueError(f"field = {self.field!r} is invalid: name a case field, e.g. \"operation.speed\"")
+        if (self.field is None) == (self.fields is None):
+            raise ValueError("an axis names one field = \"...\" or several fields = [...] that move together")
+        for name in self.names:
+            if not name or name.strip() != name:
+                raise ValueError(f"field = {name!r} is invalid: name a case field, e.g. \"operation.speed\"")
         if self.values is not None and len(self.values) == 0:
-            raise ValueError(f"axis {self.field!r} has no values: give at least one")
+            raise ValueError(f"axis {self.label!r} has no values: give at least one")
+        if self.fields is not None:
+            if self.low is not None:
+                raise ValueError(f"axis {self.label!r}: fields that move together take values, not low and high")
+            for v in self.values or []:
+                if not isinstance(v, list) or len(v) != len(self.fields):
+                    raise ValueError(f"axis {self.label!r}: each value is a list of {len(self.fields)} (one for "
+                                     f"each of fields), got {v!r}")
         if (self.low is None) != (self.high is None):
-            raise ValueError(f"axis {self.field!r}: give both low and high, or neither")
+            raise ValueError(f"axis {self.label!r}: give both low and high, or neither")
         if self.low is not None:
             lo, unit_lo = split_quantity(self.low)
             hi, unit_hi = split_quantity(self.high)
@@ -86,6 +98,19 @@ class Axis(_Section):
             if self.scale == "log" and lo <= 0:
                 raise ValueError(f"axis {self.field!r}: a log scale needs low > 0 (got {self.low!r})")
         return self
+
+    @property
+    def names(self):
+        """The fields this axis sets."""
+        return [self.field] if self.field is not None else list(self.fields)
+
+    @property
+    def label(self):
+        return self.field if self.field is not None else " + ".join(self.fields)
+
+    def settings(self, value):
+        """{field: value} for one value of the axis."""
+        return {self.field: value} if self.field is not None else dict(zip(self.fields, value))
 
     def bounds(self):
         """(low, high, unit) of a Latin-hypercube axis."""
@@ -123,7 +148,7 @@ class SweepSpec(_Section):
     @model_validator(mode="after")
     def _check(self):
         design = self.sweep.design
-        fields = [a.field for a in self.axes]
+        fields = [name for a in self.axes for name in a.names]
         if len(set(fields)) != len(fields):
             raise ValueError(f"an axis field appears twice: {fields}")
         if design == "points":
@@ -141,9 +166,9 @@ class SweepSpec(_Section):
                 raise ValueError(f"design = {design!r} needs at least one [[axes]] table")
         for axis in self.axes:
             if design == "grid" and axis.values is None:
-                raise ValueError(f"axis {axis.field!r}: a grid needs values = [...]")
+                raise ValueError(f"axis {axis.label!r}: a grid needs values = [...]")
             if design == "latin_hypercube" and axis.low is None:
-                raise ValueError(f"axis {axis.field!r}: a Latin hypercube needs low and high")
+                raise ValueError(f"axis {axis.label!r}: a Latin hypercube needs low and high")
         if design == "latin_hypercube" and self.sweep.samples is None:
             raise ValueError("design = \"latin_hypercube\" needs sweep.samples, the number of points")
         return self
