@@ -133,17 +133,6 @@ def test_millsim_spectra_without_events_says_which_option_records_them(tmp_path)
     assert "--record-events" in result.output
 
 
-def test_same_seed_same_numbers(tmp_path):
-    runs = []
-    for k in range(2):
-        out = tmp_path / f"r{k}"
-        result = CliRunner().invoke(app, ["run", "--output", str(out), "--simulated", "0.4", "--warmup", "0.1"])
-        assert result.exit_code == 0, result.output
-        runs.append(json.loads((out / "summary.json").read_text()))
-    assert runs[0]["net_power_w"] == runs[1]["net_power_w"]
-    assert runs[0]["collisions"] == runs[1]["collisions"]
-
-
 def test_millsim_spectra_bad_options_name_the_option(tmp_path):
     result = CliRunner().invoke(app, ["spectra", str(tmp_path), "--size-classes-mm", "2,1"])
     assert result.exit_code != 0 and "size-classes-mm" in result.output
@@ -153,30 +142,10 @@ def test_millsim_spectra_bad_options_name_the_option(tmp_path):
     assert result.exit_code != 0 and "vtk-every" in result.output
 
 
-def test_a_stopped_run_resumed_from_its_checkpoint_ends_with_the_same_numbers(tmp_path):
-    args = ["--simulated", "0.6", "--warmup", "0.2", "--vtk-every", "0"]
-    whole, parts = tmp_path / "whole", tmp_path / "parts"
-    result = CliRunner().invoke(app, ["run", "--output", str(whole), *args])
-    assert result.exit_code == 0, result.output
-    # stop in the middle of the recording phase (settle 0.4 s + warm-up 0.2 s, then 0.4 s recorded)
-    result = CliRunner().invoke(app, ["run", "--output", str(parts), *args, "--stop-at", "0.8"])
-    assert result.exit_code == 3, result.output
-    assert (parts / "checkpoint.pkl").exists() and not (parts / "summary.json").exists()
-    result = CliRunner().invoke(app, ["run", "--resume", str(parts)])
-    assert result.exit_code == 0, result.output
-    assert not (parts / "checkpoint.pkl").exists()  # a finished run leaves its results, not a checkpoint
-    a = json.loads((whole / "summary.json").read_text())
-    b = json.loads((parts / "summary.json").read_text())
-    for key in ("net_power_w", "collisions", "energy_balance", "toe_angle_deg", "dissipated_energy_j", "n_particles"):
-        assert a[key] == b[key], key
-    result = CliRunner().invoke(app, ["run", "--resume", str(tmp_path / "nowhere")])
-    assert result.exit_code != 0 and "no checkpoint" in result.output
-
-
 def test_a_recording_run_killed_after_its_checkpoint_resumes_to_the_same_events(tmp_path):
     """--record-events: stop at 0.7 s (checkpoint), go on to 0.9 s (more records written), then resume from
     the 0.7 s checkpoint as if the run had been killed at 0.9 s: the records written after the
-    checkpoint are dropped and the run ends with the events and spectra of an uninterrupted one."""
+    checkpoint are dropped and the run ends with the events, spectra and summary of an uninterrupted one."""
     import shutil
 
     import h5py
@@ -187,6 +156,7 @@ def test_a_recording_run_killed_after_its_checkpoint_resumes_to_the_same_events(
     assert CliRunner().invoke(app, ["run", "--output", str(whole), *args]).exit_code == 0
     result = CliRunner().invoke(app, ["run", "--output", str(parts), *args, "--stop-at", "0.7"])
     assert result.exit_code == 3, result.output
+    assert (parts / "checkpoint.pkl").exists() and not (parts / "summary.json").exists()
     shutil.copy(parts / "checkpoint.pkl", tmp_path / "at_0.7.pkl")
     result = CliRunner().invoke(app, ["run", "--resume", str(parts), "--stop-at", "0.9"])
     assert result.exit_code == 3, result.output
@@ -202,6 +172,13 @@ def test_a_recording_run_killed_after_its_checkpoint_resumes_to_the_same_events(
     sa = json.loads((whole / "spectra_summary.json").read_text())
     sb = json.loads((parts / "spectra_summary.json").read_text())
     assert sa == sb
+    assert not (parts / "checkpoint.pkl").exists()  # a finished run leaves its results, not a checkpoint
+    a = json.loads((whole / "summary.json").read_text())
+    b = json.loads((parts / "summary.json").read_text())
+    for key in ("net_power_w", "collisions", "energy_balance", "toe_angle_deg", "dissipated_energy_j", "n_particles"):
+        assert a[key] == b[key], key
+    result = CliRunner().invoke(app, ["run", "--resume", str(tmp_path / "nowhere")])
+    assert result.exit_code != 0 and "no checkpoint" in result.output
 
 
 def test_an_unstable_run_stops_with_the_reason_and_keeps_its_power_trace(tmp_path, monkeypatch):

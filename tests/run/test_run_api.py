@@ -17,6 +17,8 @@ QUICK = {"run.simulated": "0.4 s", "run.warmup": "0.1 s", "run.vtk_every": "0 s"
 
 
 def test_the_python_api_and_millsim_run_give_the_same_numbers_bit_for_bit(tmp_path, capsys):
+    """Two runs of one case and seed, one from Python and one from the command line: the same summary to the
+    last digit (the same case and seed give the same numbers)."""
     case = default_case().with_overrides(QUICK)
     result = run_case(case, output=tmp_path / "api")
     assert capsys.readouterr().out == ""  # library use is quiet
