@@ -560,6 +560,57 @@ def sweep_plot(
 
 
 @app.command()
+def calibrate(
+    calibration_file: Path = typer.Argument(..., help="calibration file (TOML): the lab test, its measured value, "
+                                                      "the coefficient's range, the set-up and the materials"),
+    output: Path = typer.Option(Path("millsim-calibration"), "--output", "-o", help="results folder"),
+    workers: int = typer.Option(None, help="local worker processes (default: the file's, else 2 or the cores)"),
+    scheduler: str = typer.Option(None, help="address of a running Dask scheduler instead of local workers"),
+):
+    """Find the contact coefficient that makes a virtual lab test (rebound on an inclined plate: restitution;
+    fastened balls on a tilting plate: friction) reproduce a measured value, by a bracketed search whose runs go
+    to Dask in parallel; write calibration.json, calibrated.toml (a fragment for a case file) and a figure."""
+    from millsim._validation import InputError
+    from millsim.calibration import TargetOutOfRange, calibrate as run_calibration, load_calibration
+
+    try:
+        spec, materials = load_calibration(calibration_file)
+    except InputError as err:
+        raise typer.BadParameter(str(err), param_hint="CALIBRATION_FILE") from None
+    given = {k: v for k, v in (("workers", workers), ("scheduler", scheduler)) if v is not None}
+    if given:
+        from millsim.sweep import Cluster
+
+        try:
+            cluster = _validated_cluster(Cluster, {**spec.cluster.model_dump(), **given})
+        except InputError as err:
+            raise typer.BadParameter(str(err)) from None
+        spec = spec.model_copy(update={"cluster": cluster})
+    test = spec.virtual_test()
+    console.print(f"[bold]millsim {millsim.__version__}[/]: calibrating {spec.test.kind} ({test.output}, measured "
+                  f"{spec.test.measured}) over {spec.test.low:g}-{spec.test.high:g}, tolerance {spec.test.tolerance:g}")
+
+    def on_round(points):
+        console.print("  " + ", ".join(f"{x:.4f} -> {y * (1000 if test.unit == 'm' else 1):.4g}"
+                                       f"{' mm' if test.unit == 'm' else ' ' + test.unit}" for x, y in points))
+
+    try:
+        result = run_calibration(spec, materials, output=output, on_round=on_round)
+    except TargetOutOfRange as err:
+        console.print(f"[bold red]out of range[/]: {err}", soft_wrap=True)
+        raise typer.Exit(code=1) from None
+    except InputError as err:
+        console.print(f"[bold red]error[/]: {err}", soft_wrap=True)
+        raise typer.Exit(code=1) from None
+    s = result.search
+    scale, shown = (1000, "mm") if test.unit == "m" else (1, test.unit)
+    console.print(f"{result.sought} of {' - '.join(spec.test.pair)} = [bold]{s.coefficient:.4f}[/] (bracket "
+                  f"{s.bracket[0]:.4f}-{s.bracket[1]:.4f}, {s.n_runs} runs in {s.rounds} rounds); a check run there "
+                  f"gives {result.check.value * scale:.4g} {shown} against {s.target * scale:.4g} {shown} measured")
+    console.print(f"wrote {output / 'calibrated.toml'}, {output / 'calibration.json'}, {output / 'calibration.png'}")
+
+
+@app.command()
 def ores():
     """List the ores of the breakage library and their sources."""
     from millsim.breakage import list_ores, load_ore

@@ -83,7 +83,8 @@ def test_a_sweep_on_two_workers_equals_its_points_one_by_one_and_resumes(tmp_pat
     back = read_table(out)
     assert back.attrs["units"] == table.attrs["units"]
     assert back["net_power_kw"].tolist()[:3] == table["net_power_kw"].tolist()[:3]
-    assert (out / "sweep_power.png").is_file() and (out / "sweep_spectra.png").is_file()
+    for figure in ("sweep_power.png", "sweep_spectra.png", "sweep_runs.png"):
+        assert (out / figure).stat().st_size > 10_000, figure
 
     # the failed point runs again next time, the others are left alone
     (where[3] / "checkpoint.pkl").unlink()

@@ -51,6 +51,8 @@ VolumeRate = _quantity("m3/s")
 MassPerEnergy = _quantity("kg/J")
 Energy = _quantity("J")
 SpecificEnergy = _quantity("J/kg")
+Angle = _quantity("deg")
+AngularRate = _quantity("deg/s")
 TimeOrAuto = _time_or_auto()
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from millsim.plots.spectra import _plt, plot_cumulative_spectra
+from millsim.plots.spectra import _plt, plot_cumulative_spectra, plot_run_comparison
 
 
 def _label(table, column):
@@ -57,7 +57,9 @@ def plot_output_against_input(table, output, against, path, group=None, title=No
 def plot_sweep(table, folder, points=None, title=None):
     """The default figures of a sweep folder: ``sweep_power.png`` (net power against the first numeric input,
     a line per value of the second), ``sweep_<output>.png`` for toe, shoulder and collision frequency, and
-    ``sweep_spectra.png`` (the cumulative collision energy spectra of every point done). Returns the paths."""
+    ``sweep_spectra.png`` (the cumulative collision energy spectra of every point done, as Tavares & Carvalho's
+    Figure 5) and ``sweep_runs.png`` (net power, collision frequency and E80 of each point, their Figure 6).
+    Returns the paths."""
     import xarray as xr
 
     folder = Path(folder)
@@ -72,7 +74,7 @@ def plot_sweep(table, folder, points=None, title=None):
             if _is_numeric(table, output) and table[output].notna().any():
                 written.append(plot_output_against_input(table, output, against, folder / name, group=group,
                                                          title=title))
-    runs = {}
+    runs, by_point = {}, {}
     for _, row in table[table["status"] == "done"].iterrows():
         path = folder / row["folder"] / "spectra.nc"
         if path.is_file():
@@ -81,8 +83,11 @@ def plot_sweep(table, folder, points=None, title=None):
                 label = ", ".join(f"{c} = {row[c]:g} {units.get(c, '')}".rstrip()
                                   if isinstance(row[c], (int, float, np.number)) else f"{c} = {row[c]}"
                                   for c in table.attrs.get("inputs", [])) or row["point"]
-                runs[label] = ds.load()
+                runs[label] = by_point[row["point"]] = ds.load()
     if runs:
         plot_cumulative_spectra(runs, folder / "sweep_spectra.png")
         written.append(folder / "sweep_spectra.png")
+        if all("net_power_w" in ds.attrs for ds in runs.values()):
+            plot_run_comparison(by_point, folder / "sweep_runs.png")
+            written.append(folder / "sweep_runs.png")
     return written

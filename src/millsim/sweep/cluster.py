@@ -69,7 +69,7 @@ def sweep_client(cluster, n_points, client=None, connect_timeout_s=10.0):
     if "NUMBA_THREADING_LAYER" in os.environ:
         env["NUMBA_THREADING_LAYER"] = os.environ["NUMBA_THREADING_LAYER"]
     local = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                     dashboard_address=None, silence_logs=logging.ERROR, env=env)
+                                     dashboard_address=None, silence_logs=logging.CRITICAL, env=env)
     try:
         with distributed.Client(local) as here:
             yield here, threads

@@ -1,7 +1,8 @@
 """One sweep point on a Dask worker: run (or resume) its case in its own folder, and report a table row.
 
 A point's folder is a normal results folder of ``millsim run`` (``summary.json`` and the rest), so any point can
-be opened, plotted or resumed on its own. A point is done when its ``point.json`` (written last) exists; a point stopped halfway goes on from its checkpoint; a point that failed leaves ``error.json``.
+be opened, plotted or resumed on its own. A point is done when its ``point.json`` (written last) exists; a point
+stopped halfway goes on from its checkpoint; a point that failed leaves ``error.json``.
 """
 
 from __future__ import annotations

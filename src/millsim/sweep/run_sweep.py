@@ -73,9 +73,9 @@ def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=N
     returns a :class:`SweepResult` and writes the table and figures.
 
     Points run on ``client`` (a ``distributed.Client``) if given, else as ``spec.cluster`` says: a scheduler's
-    address (given ``connect_timeout_s`` to answer), or a LocalCluster here. Finished points are skipped; a point stopped halfway goes on from its
-    checkpoint; a failed point is recorded with its error (and tried again by the next run of the sweep). Every
-    point is checked against the base case before any runs.
+    address (given ``connect_timeout_s`` to answer), or a LocalCluster here. Finished points are skipped; a
+    point stopped halfway goes on from its checkpoint; a failed point is recorded with its error (and tried
+    again by the next run of the sweep). Every point is checked against the base case before any runs.
     """
     from millsim.io.atomic import write_json_atomic, write_text_atomic
 
@@ -98,7 +98,7 @@ def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=N
     skipped = len(points) - len(todo)
     failed = 0
     if todo:
-        failed = _run_on_dask(spec, todo, cases, point_dir, client, observer, connect_timeout_s)
+        failed = _run_on_dask(spec, len(points), todo, cases, point_dir, client, observer, connect_timeout_s)
     table = sweep_table(folder, points)
     write_table(table, folder / "sweep.parquet")
     if figures:
@@ -108,7 +108,7 @@ def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=N
     return SweepResult(table, folder, len(todo), skipped, failed)
 
 
-def _run_on_dask(spec, todo, cases, point_dir, client, observer, connect_timeout_s):
+def _run_on_dask(spec, n_points, todo, cases, point_dir, client, observer, connect_timeout_s):
     import distributed
 
     from millsim.sweep.cluster import sweep_client
@@ -116,14 +116,13 @@ def _run_on_dask(spec, todo, cases, point_dir, client, observer, connect_timeout
     with sweep_client(spec.cluster, len(todo), client=client, connect_timeout_s=connect_timeout_s) as \
             (dask_client, threads):
         workers = len(dask_client.scheduler_info().get("workers", {})) or 1
-        observer.started(len(todo), len(todo), workers)
+        observer.started(n_points, len(todo), workers)
         futures = {}
         for p in todo:
             fut = dask_client.submit(run_point, cases[p.label], str(point_dir / p.label), threads,
                                      key=f"millsim-point-{p.label}-{time.time_ns()}", pure=False)
             futures[fut] = p
         done = failed = 0
-        walls = []
         t_start = time.perf_counter()
         observer.progress(0, min(workers, len(todo)), 0, len(todo), None)
         for fut in distributed.as_completed(futures):
@@ -140,8 +139,6 @@ def _run_on_dask(spec, todo, cases, point_dir, client, observer, connect_timeout
             done += 1
             if outcome["status"] == FAILED:
                 failed += 1
-            else:
-                walls.append(outcome["wall_s"])
             left = len(todo) - done
             elapsed = time.perf_counter() - t_start
             # points finish about `workers` at a time: the time left is the rate so far times the points left

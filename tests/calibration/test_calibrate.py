@@ -1,0 +1,87 @@
+"""A calibration on a LocalCluster of two workers recovers a restitution planted in a synthetic measurement, and
+writes a fragment that a case file takes; a measurement out of range says which end it is past."""
+
+import tomllib
+
+import pytest
+from typer.testing import CliRunner
+
+from millsim.calibration import calibrate, load_calibration, run_virtual_test
+from millsim.case.schema import ContactPair, Material
+from millsim.cli import app
+
+CALIBRATION = """
+[test]
+kind = "rebound"
+measured = "{measured} mm"
+pair = ["ore", "steel"]
+low = 0.3
+high = 0.95
+tolerance = 0.004
+runs_per_round = 2
+
+[setup]
+particle_diameter = "11 mm"
+drop_height = "100 mm"
+incline = "45 deg"
+impact_height = "145 mm"
+
+[materials.ore]
+density = "2700 kg/m3"
+youngs_modulus = "1 GPa"
+[materials.steel]
+density = "7800 kg/m3"
+youngs_modulus = "1 GPa"
+
+[[contacts]]
+pair = ["ore", "steel"]
+restitution = 0.5
+friction = 0.3
+
+[cluster]
+workers = 2
+threads_per_worker = 1
+"""
+
+
+def test_a_planted_restitution_is_recovered_on_two_workers(tmp_path):
+    spec, materials = load_calibration(CALIBRATION.format(measured=100))
+    planted = 0.62
+    measured = run_virtual_test(spec.virtual_test(), materials.with_coefficient(("ore", "steel"), "restitution",
+                                                                                planted)).value
+    spec, materials = load_calibration(CALIBRATION.format(measured=measured * 1000))
+    result = calibrate(spec, materials, output=tmp_path)
+    assert result.search.coefficient == pytest.approx(planted, abs=0.004)
+    assert result.check.value == pytest.approx(measured, rel=0.01)
+    summary = (tmp_path / "calibration.json").read_text()
+    assert '"coefficient": "restitution"' in summary
+    fragment = tomllib.loads((tmp_path / "calibrated.toml").read_text())
+    pair = ContactPair.model_validate(fragment["contacts"][0])
+    assert pair.restitution == pytest.approx(result.search.coefficient, abs=1e-6) and pair.friction == 0.3
+    assert Material.model_validate(fragment["materials"]["ore"]).density == 2700.0
+    assert (tmp_path / "calibration.png").stat().st_size > 20_000
+
+
+def test_a_measurement_out_of_range_says_which_end(tmp_path):
+    path = tmp_path / "far.toml"
+    path.write_text(CALIBRATION.format(measured=900))
+    out = CliRunner().invoke(app, ["calibrate", str(path), "-o", str(tmp_path / "out")])
+    assert out.exit_code == 1 and "past the high end" in out.output
+
+
+@pytest.mark.parametrize("change, words", [
+    (('kind = "rebound"', 'kind = "repose"'), "test.kind"),
+    (('high = 0.95', 'high = 1.5'), "a restitution lies in (0, 1]"),
+    (('pair = ["ore", "steel"]', 'pair = ["ore", "rubber"]'), "the contact pair ['ore', 'rubber'] is not among"),
+    (('incline = "45 deg"', 'incline = "95 deg"'), "setup.incline = 95.0 deg is invalid"),
+    (('measured = "{measured} mm"', 'measured = "20 deg"'), "has the wrong dimension: it must convert to m"),
+])
+def test_bad_calibration_files_name_the_field(change, words):
+    from millsim._validation import InputError
+
+    text = CALIBRATION.replace(*change, 1).format(measured=100)
+    with pytest.raises(InputError) as err:
+        spec, _ = load_calibration(text)
+        spec.virtual_test().check()
+        spec.measured_value()
+    assert words in str(err.value)
