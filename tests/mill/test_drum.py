@@ -110,23 +110,6 @@ def test_an_automatic_warmup_that_runs_out_says_so(tmp_path):
     assert "not steady after 0.60 s of rotation" in result.output
 
 
-def test_millsim_spectra_recomputes_from_recorded_events(tmp_path):
-    out = tmp_path / "res"
-    result = CliRunner().invoke(app, ["run", "--output", str(out), "--simulated", "0.5", "--warmup", "0.3",
-                                      "--record-events"])
-    assert result.exit_code == 0, result.output
-    first = json.loads((out / "spectra_summary.json").read_text())
-    (out / "spectra.nc").unlink()
-    result = CliRunner().invoke(app, ["spectra", str(out), str(out), "--compare", str(tmp_path / "cmp")])
-    assert result.exit_code == 0, result.output
-    again = json.loads((out / "spectra_summary.json").read_text())
-    assert (out / "spectra.nc").exists()
-    assert again["contact_classes"]["ball-ball"]["collision_frequency_per_s"] == \
-        first["contact_classes"]["ball-ball"]["collision_frequency_per_s"]
-    assert again["energy_balance"] == pytest.approx(first["energy_balance"], rel=1e-12)
-    assert (tmp_path / "cmp_spectra.png").exists() and (tmp_path / "cmp_runs.png").exists()
-
-
 def test_millsim_spectra_without_events_says_which_option_records_them(tmp_path):
     result = CliRunner().invoke(app, ["spectra", str(tmp_path)])
     assert result.exit_code != 0
@@ -145,7 +128,8 @@ def test_millsim_spectra_bad_options_name_the_option(tmp_path):
 def test_a_recording_run_killed_after_its_checkpoint_resumes_to_the_same_events(tmp_path):
     """--record-events: stop at 0.7 s (checkpoint), go on to 0.9 s (more records written), then resume from
     the 0.7 s checkpoint as if the run had been killed at 0.9 s: the records written after the
-    checkpoint are dropped and the run ends with the events, spectra and summary of an uninterrupted one."""
+    checkpoint are dropped and the run ends with the events, spectra and summary of an uninterrupted one; and
+    ``millsim spectra`` recomputes the uninterrupted run's spectra from its events."""
     import shutil
 
     import h5py
@@ -179,6 +163,17 @@ def test_a_recording_run_killed_after_its_checkpoint_resumes_to_the_same_events(
         assert a[key] == b[key], key
     result = CliRunner().invoke(app, ["run", "--resume", str(tmp_path / "nowhere")])
     assert result.exit_code != 0 and "no checkpoint" in result.output
+
+    # millsim spectra recomputes the spectra of a run from its recorded events
+    (whole / "spectra.nc").unlink()
+    result = CliRunner().invoke(app, ["spectra", str(whole), str(whole), "--compare", str(tmp_path / "cmp")])
+    assert result.exit_code == 0, result.output
+    again = json.loads((whole / "spectra_summary.json").read_text())
+    assert (whole / "spectra.nc").exists()
+    assert again["contact_classes"]["ball-ball"]["collision_frequency_per_s"] == \
+        sa["contact_classes"]["ball-ball"]["collision_frequency_per_s"]
+    assert again["energy_balance"] == pytest.approx(sa["energy_balance"], rel=1e-12)
+    assert (tmp_path / "cmp_spectra.png").exists() and (tmp_path / "cmp_runs.png").exists()
 
 
 def test_an_unstable_run_stops_with_the_reason_and_keeps_its_power_trace(tmp_path, monkeypatch):
