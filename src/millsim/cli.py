@@ -482,16 +482,7 @@ def sweep(
         spec, root = load_sweep(sweep_file)
     except InputError as err:
         raise typer.BadParameter(str(err), param_hint="SWEEP_FILE") from None
-    given = {k: v for k, v in (("workers", workers), ("threads_per_worker", threads), ("scheduler", scheduler))
-             if v is not None}
-    if given:
-        from millsim.sweep import Cluster
-
-        try:
-            cluster = _validated_cluster(Cluster, {**spec.cluster.model_dump(), **given})
-        except InputError as err:
-            raise typer.BadParameter(str(err)) from None
-        spec = spec.model_copy(update={"cluster": cluster})
+    spec = _with_cluster_options(spec, workers=workers, threads_per_worker=threads, scheduler=scheduler)
     console.print(f"[bold]millsim {millsim.__version__}[/]: sweep {spec.sweep.name or sweep_file.name} "
                   f"({spec.sweep.design}) into {output}")
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
@@ -518,17 +509,22 @@ def sweep(
         raise typer.Exit(code=4)
 
 
-def _validated_cluster(cluster_type, data):
+def _with_cluster_options(spec, **options):
+    """``spec`` with its [cluster] changed by the command-line options given (workers, threads, scheduler)."""
     from pydantic import ValidationError
 
-    from millsim._validation import InputError
+    from millsim.sweep import Cluster
 
+    given = {k: v for k, v in options.items() if v is not None}
+    if not given:
+        return spec
     try:
-        return cluster_type.model_validate(data)
+        cluster = Cluster.model_validate({**spec.cluster.model_dump(), **given})
     except ValidationError as err:
         e = err.errors()[0]
         name = {"threads_per_worker": "threads"}.get(str(e["loc"][0]), str(e["loc"][0]))
-        raise InputError(f"--{name} = {e.get('input')!r} is invalid: {e['msg']}") from None
+        raise typer.BadParameter(f"--{name} = {e.get('input')!r} is invalid: {e['msg']}") from None
+    return spec.model_copy(update={"cluster": cluster})
 
 
 def _cell(value):
@@ -577,15 +573,7 @@ def calibrate(
         spec, materials = load_calibration(calibration_file)
     except InputError as err:
         raise typer.BadParameter(str(err), param_hint="CALIBRATION_FILE") from None
-    given = {k: v for k, v in (("workers", workers), ("scheduler", scheduler)) if v is not None}
-    if given:
-        from millsim.sweep import Cluster
-
-        try:
-            cluster = _validated_cluster(Cluster, {**spec.cluster.model_dump(), **given})
-        except InputError as err:
-            raise typer.BadParameter(str(err)) from None
-        spec = spec.model_copy(update={"cluster": cluster})
+    spec = _with_cluster_options(spec, workers=workers, scheduler=scheduler)
     test = spec.virtual_test()
     console.print(f"[bold]millsim {millsim.__version__}[/]: calibrating {spec.test.kind} ({test.output}, measured "
                   f"{spec.test.measured}) over {spec.test.low:g}-{spec.test.high:g}, tolerance {spec.test.tolerance:g}")

@@ -70,7 +70,7 @@ def test_a_measurement_out_of_range_says_which_end(tmp_path):
 
 
 @pytest.mark.parametrize("change, words", [
-    (('kind = "rebound"', 'kind = "repose"'), "test.kind"),
+    (('kind = "rebound"', 'kind = "drop_weight"'), "test.kind"),
     (('high = 0.95', 'high = 1.5'), "a restitution lies in (0, 1]"),
     (('pair = ["ore", "steel"]', 'pair = ["ore", "rubber"]'), "the contact pair ['ore', 'rubber'] is not among"),
     (('incline = "45 deg"', 'incline = "95 deg"'), "setup.incline = 95.0 deg is invalid"),
@@ -85,3 +85,12 @@ def test_bad_calibration_files_name_the_field(change, words):
         spec.virtual_test().check()
         spec.measured_value()
     assert words in str(err.value)
+
+
+@pytest.mark.parametrize("name", ["ball_friction", "ore_steel_restitution", "ore_repose"])
+def test_the_example_calibrations_are_valid(name):
+    from pathlib import Path
+
+    spec, materials = load_calibration(Path(__file__).parents[2] / "examples" / "calibration" / f"{name}.toml")
+    spec.virtual_test().check()
+    assert spec.test.low < spec.test.high and spec.measured_value() > 0

@@ -170,11 +170,11 @@ values = [[0.01, 0.09], [0.03, 0.27]]
         load_sweep('[[axes]]\nfields = ["charge.ball_filling", "charge.ore_filling"]\nvalues = [0.01]')
 
 
-@pytest.mark.parametrize("name, n", [("sweep_demo", 4), ("sweep_seed002_speed_fill", 36), ("sweep_pilot_seed000", 4)])
+@pytest.mark.parametrize("name, n", [("demo", 4), ("seed002_speed_fill", 36), ("pilot_seed000", 4)])
 def test_the_example_sweeps_expand_to_valid_cases(name, n):
     from pathlib import Path
 
     from millsim.sweep import base_case
 
-    spec, root = load_sweep(Path(__file__).parents[2] / "examples" / f"{name}.toml")
+    spec, root = load_sweep(Path(__file__).parents[2] / "examples" / "sweeps" / f"{name}.toml")
     assert len(sweep_points(spec, base_case(spec, root))) == n

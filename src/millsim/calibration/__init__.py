@@ -4,7 +4,7 @@ DEM set-up, a bracketed search for the coefficient that reproduces the measured 
     from millsim.calibration import calibrate, load_calibration
 
     if __name__ == "__main__":
-        spec, materials = load_calibration("examples/calibrate_ball_friction.toml")
+        spec, materials = load_calibration("examples/calibration/ball_friction.toml")
         result = calibrate(spec, materials, output="calibration")
         print(result.search.coefficient)
 
@@ -15,8 +15,10 @@ from millsim.calibration.calibrate import CalibrationResult, calibrate, run_virt
 from millsim.calibration.laws import rebound_distance_frictionless, sliding_angle_rigid
 from millsim.calibration.search import SearchResult, TargetOutOfRange, bracketed_search
 from millsim.calibration.spec import CalibrationSpec, load_calibration
-from millsim.calibration.virtual_tests import FastenedBallsTest, ReboundTest, CalibrationMaterials, VirtualTestResult
+from millsim.calibration.virtual_tests import (CalibrationMaterials, FastenedBallsTest, ReboundTest, ReposeTest,
+                                              VirtualTestResult, repose_angle)
 
-__all__ = ["CalibrationResult", "CalibrationSpec", "FastenedBallsTest", "ReboundTest", "SearchResult",
-           "TargetOutOfRange", "CalibrationMaterials", "VirtualTestResult", "bracketed_search", "calibrate",
-           "load_calibration", "rebound_distance_frictionless", "run_virtual_test", "sliding_angle_rigid"]
+__all__ = ["CalibrationMaterials", "CalibrationResult", "CalibrationSpec", "FastenedBallsTest", "ReboundTest",
+           "ReposeTest", "SearchResult", "TargetOutOfRange", "VirtualTestResult", "bracketed_search", "calibrate",
+           "load_calibration", "rebound_distance_frictionless", "repose_angle", "run_virtual_test",
+           "sliding_angle_rigid"]

@@ -9,12 +9,12 @@ stated, so that the results folder holds a case file that reproduces the run.
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo, model_validator
 
+from millsim._toml import read_toml, validation_message
 from millsim._validation import InputError
 from millsim.dem.registry import NORMAL_LAWS, ROLLING_LAWS
 from millsim.case.quantities import format_quantity, parse_quantity, parse_speed
@@ -51,6 +51,7 @@ VolumeRate = _quantity("m3/s")
 MassPerEnergy = _quantity("kg/J")
 Energy = _quantity("J")
 SpecificEnergy = _quantity("J/kg")
+Mass = _quantity("kg")
 Angle = _quantity("deg")
 AngularRate = _quantity("deg/s")
 TimeOrAuto = _time_or_auto()
@@ -699,28 +700,12 @@ def _validated(data, origin):
     try:
         return Case.model_validate(data)
     except ValidationError as err:
-        lines = []
-        for e in err.errors():
-            loc = ".".join(str(p) for p in e["loc"])
-            msg = e["msg"].removeprefix("Value error, ")
-            got = "" if "input" not in e or isinstance(e["input"], dict) else f" (got {e['input']!r})"
-            lines.append(f"  {loc + ': ' if loc else ''}{msg}{got}")
-        raise InputError(f"{origin} has {len(lines)} invalid field(s):\n" + "\n".join(lines)) from None
+        raise InputError(validation_message(origin, err)) from None
 
 
 def load_case(source):
     """A :class:`Case` from a TOML file path or TOML text; errors name the field, the value and the valid range."""
-    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and source.endswith(".toml")):
-        path = Path(source)
-        if not path.is_file():
-            raise InputError(f"case file {str(path)!r} does not exist")
-        text, origin = path.read_text(), str(path)
-    else:
-        text, origin = source, "case"
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"{origin} is not valid TOML: {err}") from None
+    data, origin, _ = read_toml(source, "case")
     case = _validated(data, origin)
     if case.liner.type == "stl" and isinstance(source, (str, Path)) and origin != "case":
         if not case.liner.stl.is_absolute():

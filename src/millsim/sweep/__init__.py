@@ -3,7 +3,7 @@ Dask (a LocalCluster here, or a cluster's scheduler), resumable, with one result
 
     from millsim.sweep import load_sweep, run_sweep
 
-    spec, root = load_sweep("examples/sweep_demo.toml")
+    spec, root = load_sweep("examples/sweeps/demo.toml")
     result = run_sweep(spec, "results/sweep", root=root)
     print(result.table[["operation.speed", "charge.ball_filling", "net_power_kw"]])
 

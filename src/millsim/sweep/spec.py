@@ -27,12 +27,11 @@ written as in a case file (``"65 %Nc"``, ``"300 mm"``, ``0.3``).
 from __future__ import annotations
 
 import re
-import tomllib
-from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from millsim._toml import read_toml, validation_message
 from millsim._validation import InputError
 
 _NUMBER_AND_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
@@ -176,25 +175,8 @@ class SweepSpec(_Section):
 
 def load_sweep(source):
     """A :class:`SweepSpec` and the folder its relative paths start from, from a sweep file path or TOML text."""
-    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source and source.endswith(".toml")):
-        path = Path(source)
-        if not path.is_file():
-            raise InputError(f"sweep file {str(path)!r} does not exist")
-        text, origin, root = path.read_text(), str(path), path.resolve().parent
-    else:
-        text, origin, root = source, "sweep", Path.cwd()
+    data, origin, root = read_toml(source, "sweep")
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"{origin} is not valid TOML: {err}") from None
-    try:
-        spec = SweepSpec.model_validate(data)
+        return SweepSpec.model_validate(data), root
     except ValidationError as err:
-        lines = []
-        for e in err.errors():
-            loc = ".".join(str(p) for p in e["loc"])
-            msg = e["msg"].removeprefix("Value error, ")
-            got = "" if "input" not in e or isinstance(e["input"], dict) else f" (got {e['input']!r})"
-            lines.append(f"  {loc + ': ' if loc else ''}{msg}{got}")
-        raise InputError(f"{origin} has {len(lines)} invalid field(s):\n" + "\n".join(lines)) from None
-    return spec, root
+        raise InputError(validation_message(origin, err)) from None
