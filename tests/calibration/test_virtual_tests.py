@@ -54,20 +54,3 @@ def test_balls_that_do_not_slide_by_the_largest_angle_say_so():
                              start_angle_deg=20.0, max_angle_deg=25.0)
     with pytest.raises(InputError, match="did not slide by max_angle = 25.0 deg"):
         test.run(_materials(0.9, 0.8))
-
-
-@pytest.mark.parametrize("angle", [25.0, 35.0])
-def test_the_repose_angle_of_a_cone_of_particles_is_the_cone_s(angle):
-    import numpy as np
-
-    from millsim.calibration import repose_angle
-
-    rng = np.random.default_rng(3)
-    r, height = 0.005, 0.1
-    rho = np.sqrt(rng.uniform(0, (height / math.tan(math.radians(angle))) ** 2, 20_000))
-    phi = rng.uniform(0, 2 * math.pi, rho.size)
-    top = height - rho * math.tan(math.radians(angle))  # particles fill the cone, the highest touch its surface
-    z = rng.uniform(0, 1, rho.size) * top - r
-    pos = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
-    measured, surface, _ = repose_angle(pos, np.full(rho.size, r), ring=2 * r)
-    assert measured == pytest.approx(angle, abs=0.5)

@@ -15,10 +15,8 @@ from millsim.calibration.calibrate import CalibrationResult, calibrate, run_virt
 from millsim.calibration.laws import rebound_distance_frictionless, sliding_angle_rigid
 from millsim.calibration.search import SearchResult, TargetOutOfRange, bracketed_search
 from millsim.calibration.spec import CalibrationSpec, load_calibration
-from millsim.calibration.virtual_tests import (CalibrationMaterials, FastenedBallsTest, ReboundTest, ReposeTest,
-                                              VirtualTestResult, repose_angle)
+from millsim.calibration.virtual_tests import CalibrationMaterials, FastenedBallsTest, ReboundTest, VirtualTestResult
 
 __all__ = ["CalibrationMaterials", "CalibrationResult", "CalibrationSpec", "FastenedBallsTest", "ReboundTest",
-           "ReposeTest", "SearchResult", "TargetOutOfRange", "VirtualTestResult", "bracketed_search", "calibrate",
-           "load_calibration", "rebound_distance_frictionless", "repose_angle", "run_virtual_test",
-           "sliding_angle_rigid"]
+           "SearchResult", "TargetOutOfRange", "VirtualTestResult", "bracketed_search", "calibrate",
+           "load_calibration", "rebound_distance_frictionless", "run_virtual_test", "sliding_angle_rigid"]

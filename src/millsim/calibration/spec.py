@@ -2,7 +2,7 @@
 the materials (inline, as in a case file, or a case file's)::
 
     [test]
-    kind = "fastened_balls"      # "rebound" (restitution), "fastened_balls" or "repose" (friction)
+    kind = "fastened_balls"      # "rebound" (restitution) or "fastened_balls" (friction)
     measured = "22.4 deg"        # what the lab measured (rebound: a length, "182 mm")
     pair = ["steel", "plate"]    # the contact pair whose coefficient is sought
     low = 0.2                    # the coefficient's range
@@ -30,8 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from millsim._toml import read_toml, validation_message
 from millsim._validation import InputError
-from millsim.case.schema import (Angle, AngularRate, ContactModelSpec, ContactPair, Length, Mass, Material, Time,
-                                 Velocity)
+from millsim.case.schema import Angle, AngularRate, ContactModelSpec, ContactPair, Length, Material, Time, Velocity
 from millsim.sweep.spec import Cluster
 
 
@@ -40,7 +39,7 @@ class _Section(BaseModel):
 
 
 class LabTest(_Section):
-    kind: Literal["rebound", "fastened_balls", "repose"]
+    kind: Literal["rebound", "fastened_balls"]
     measured: str | float = Field(description="the lab result: a length for rebound, an angle for fastened_balls")
     pair: tuple[str, str] = Field(description="the contact pair whose coefficient is sought")
     low: float = Field(description="lower end of the coefficient's range")
@@ -87,21 +86,6 @@ class FastenedBallsSetup(_Section):
     time_step_fraction: float = Field(0.2, gt=0.0, le=1.0)
 
 
-class ReposeSetup(_Section):
-    tube_diameter: Length = Field("103 mm", description="inside diameter of the lifted tube")
-    mass: Mass = Field("6856.3 g", description="of the particles in the column")
-    size_low: Length = "10 mm"
-    size_high: Length = "12.5 mm"
-    particle_material: str = "ore"
-    floor_material: str = "steel"
-    tube_material: str = "steel"
-    lift_speed: Velocity = Field("0.1 m/s", description="the lab's 2 cm/s takes 5 times as long to simulate")
-    settle: Time = "0.5 s"
-    rest: Time = Field("1 s", description="after the lift, before the heap is measured")
-    seed: int = Field(1, ge=0)
-    time_step_fraction: float = Field(0.2, gt=0.0, le=1.0)
-
-
 class CalibrationSpec(_Section):
     test: LabTest
     setup: dict = Field(default_factory=dict)
@@ -112,7 +96,7 @@ class CalibrationSpec(_Section):
 
     def virtual_test(self):
         """The :mod:`~millsim.calibration.virtual_tests` object of ``[setup]``, in SI units."""
-        from millsim.calibration.virtual_tests import FastenedBallsTest, ReboundTest, ReposeTest
+        from millsim.calibration.virtual_tests import FastenedBallsTest, ReboundTest
 
         try:
             if self.test.kind == "rebound":
@@ -121,13 +105,6 @@ class CalibrationSpec(_Section):
                                    incline_deg=s.incline, impact_height_m=s.impact_height,
                                    particle_material=s.particle_material, plate_material=s.plate_material,
                                    plate_length_m=s.plate_length, time_step_fraction=s.time_step_fraction)
-            if self.test.kind == "repose":
-                s = ReposeSetup.model_validate(self.setup)
-                return ReposeTest(tube_diameter_m=s.tube_diameter, mass_kg=s.mass, size_low_m=s.size_low,
-                                  size_high_m=s.size_high, particle_material=s.particle_material,
-                                  floor_material=s.floor_material, tube_material=s.tube_material,
-                                  lift_speed_m_per_s=s.lift_speed, settle_s=s.settle, rest_s=s.rest, seed=s.seed,
-                                  time_step_fraction=s.time_step_fraction)
             s = FastenedBallsSetup.model_validate(self.setup)
             return FastenedBallsTest(ball_diameter_m=s.ball_diameter, ball_material=s.ball_material,
                                      plate_material=s.plate_material, balls=s.balls, start_angle_deg=s.start_angle,
@@ -141,7 +118,7 @@ class CalibrationSpec(_Section):
         """The measured value in the test's unit (m or deg)."""
         from millsim.case.quantities import parse_quantity
 
-        unit = {"rebound": "m", "fastened_balls": "deg", "repose": "deg"}[self.test.kind]
+        unit = {"rebound": "m", "fastened_balls": "deg"}[self.test.kind]
         return parse_quantity("test.measured", self.test.measured, unit)
 
 
@@ -173,8 +150,7 @@ def load_calibration(source):
                          "rolling_friction": p.rolling_friction} for p in spec.contacts},
         spec.contact_model.model_dump())
     test = spec.virtual_test()
-    used = {getattr(test, a) for a in ("particle_material", "plate_material", "ball_material", "floor_material",
-                                       "tube_material") if hasattr(test, a)}
+    used = {getattr(test, a) for a in ("particle_material", "plate_material", "ball_material") if hasattr(test, a)}
     for name in used:
         if name not in materials.materials:
             raise InputError(f"setup names material {name!r}, which is not among [materials]: "

@@ -7,8 +7,6 @@ engine on its own small set-up and returns one number that the lab test measures
   lands on the floor (m). It depends mostly on the particle-plate restitution (section 2.3.1-2.3.2).
 - ``fastened_balls``: balls that cannot roll (three balls fastened together, section 2.3.5) on a plate tilted
   slowly; the plate angle at which they slide (deg). It depends on the ball-plate friction.
-- ``repose``: a column of particles in a tube that is lifted (section 2.3.3); the angle of repose of the heap
-  (deg). It depends on the particle-particle friction (and, for spheres, their rolling friction).
 
 Both return a :class:`VirtualTestResult` with the number and what a figure of the set-up needs.
 """
@@ -49,7 +47,7 @@ class CalibrationMaterials:
         from millsim.dem import ContactModel, Materials, Simulation
 
         mats = Materials()
-        used = [bodies, *[w for w in walls if w != bodies]]
+        used = list(dict.fromkeys([bodies, *walls]))
         for name in used:
             rho, youngs, nu = self.materials[name]
             mats.add(name, rho, youngs, nu)
@@ -271,131 +269,6 @@ class FastenedBallsTest:
         return materials.coefficient((self.ball_material, self.plate_material), "friction")
 
 
-@dataclass
-class ReposeTest:
-    """Particles fill a tube standing on a floor (``tube_diameter_m``, a column ``mass_kg`` of sizes uniform in
-    [``size_low_m``, ``size_high_m``]); the tube is lifted at ``lift_speed_m_per_s`` and the particles slump
-    into a heap. Result: the heap's angle of repose (deg), the slope of a line fitted to the heap's surface (the
-    top of the highest particle in rings of one particle size) between 20 % and 80 % of its height.
-
-    The tube is a triangle mesh turning about a horizontal axis ``LIFT_AXIS_M`` away: near the tube that is a
-    lift (after 0.5 m it has tilted 0.03 deg and moved 0.1 mm sideways), since walls turn but do not translate.
-    """
-
-    tube_diameter_m: float
-    mass_kg: float
-    size_low_m: float
-    size_high_m: float
-    particle_material: str
-    floor_material: str
-    tube_material: str
-    lift_speed_m_per_s: float = 0.1
-    settle_s: float = 0.5
-    rest_s: float = 1.0
-    seed: int = 1
-    time_step_fraction: float = 0.2
-
-    output = "angle of repose"
-    unit = "deg"
-    LIFT_AXIS_M = 1000.0
-
-    def check(self):
-        for name in ("tube_diameter_m", "mass_kg", "size_low_m", "size_high_m", "lift_speed_m_per_s"):
-            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
-                raise InputError(f"setup.{name.rsplit('_', 1)[0] if name != 'lift_speed_m_per_s' else 'lift_speed'}"
-                                 f" = {getattr(self, name)!r} is invalid: it must be > 0")
-        if self.size_high_m < self.size_low_m:
-            raise InputError(f"setup.size_high = {self.size_high_m} m is below setup.size_low = {self.size_low_m} m")
-        if self.tube_diameter_m < 3 * self.size_high_m:
-            raise InputError(f"setup.tube_diameter = {self.tube_diameter_m * 1000:g} mm is invalid: at least three "
-                             f"particle sizes ({3 * self.size_high_m * 1000:g} mm)")
-
-    def _column(self, materials):
-        """Particle diameters (m) for the column's mass, and their places on a lattice inside the tube."""
-        rng = np.random.default_rng(self.seed)
-        rho = materials.materials[self.particle_material][0]
-        mean_volume = math.pi / 6 * np.mean(rng.uniform(self.size_low_m, self.size_high_m, 4096) ** 3)
-        n = max(1, int(round(self.mass_kg / (rho * mean_volume))))
-        diam = rng.uniform(self.size_low_m, self.size_high_m, n)
-        pitch = 1.05 * self.size_high_m
-        reach = self.tube_diameter_m / 2 - 0.55 * self.size_high_m
-        k = int(reach // pitch) + 1
-        layers, placed = [], 0
-        while placed < n:  # square layers, every other one shifted by half a pitch
-            shift = 0.5 * pitch * (len(layers) % 2)
-            gx, gy = np.meshgrid(np.arange(-k - 1, k + 2) * pitch + shift, np.arange(-k - 1, k + 2) * pitch + shift)
-            keep = np.hypot(gx, gy) <= reach
-            z = (len(layers) + 0.5) * pitch + 0.001
-            layers.append(np.column_stack([gx[keep], gy[keep], np.full(int(keep.sum()), z)]))
-            placed += int(keep.sum())
-        pos = np.vstack(layers)[:n]
-        return diam, pos, len(layers) * pitch
-
-    def run(self, materials):
-        from millsim.dem import Plane, Rotation
-
-        self.check()
-        sim = materials.simulation(self.time_step_fraction, self.particle_material,
-                                   [self.floor_material, self.tube_material])
-        sim.add_wall(Plane((0, 0, 0), (0, 0, 1), self.floor_material, name="floor"))
-        diam, pos, column = self._column(materials)
-        height = column + 2 * self.size_high_m
-        tube = sim.add_wall(_tube_mesh(self.tube_diameter_m / 2, height, self.tube_material,
-                                       Rotation((self.LIFT_AXIS_M, 0, 0), (0, 1, 0), 0.0)))
-        sim.add_particles(pos, diam / 2, self.particle_material)
-        sim.run(duration=self.settle_s)
-        column_top = float(np.max(sim.state.position[:, 2] + sim.state.radius))
-        sim.set_wall_angular_speed(tube, self.lift_speed_m_per_s / self.LIFT_AXIS_M)
-        sim.run(duration=(height + self.size_high_m) / self.lift_speed_m_per_s)
-        sim.set_wall_angular_speed(tube, 0.0)
-        sim.run(duration=self.rest_s)
-        st = sim.state
-        angle, surface, fit = repose_angle(st.position, st.radius, ring=float(np.mean(diam)))
-        kinetic = float(0.5 * np.sum(st.mass * np.sum(st.velocity**2, axis=1)))
-        return VirtualTestResult(angle, "deg", {"surface_m": surface, "fit": fit, "column_top_m": column_top,
-                                                "tube_radius_m": self.tube_diameter_m / 2, "n_particles": len(diam),
-                                                "kinetic_energy_j": kinetic})
-
-
-def repose_angle(position, radius, ring):
-    """Angle of repose (deg) of a heap on the plane z = 0 around the z axis: the top of the highest particle in
-    each ring of width ``ring`` (m) is the surface; a line fitted to it between 20 % and 80 % of the heap's height
-    gives the slope. Returns (angle, surface rows (ring centre, height), (slope, intercept))."""
-    rho = np.hypot(position[:, 0], position[:, 1])
-    top = position[:, 2] + radius
-    edges = np.arange(0.0, rho.max() + ring, ring)
-    idx = np.digitize(rho, edges) - 1
-    heights = np.full(len(edges) - 1, np.nan)
-    for k in range(len(edges) - 1):
-        inside = idx == k
-        if np.any(inside):
-            heights[k] = top[inside].max()
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    ok = np.isfinite(heights)
-    surface = np.column_stack([centres[ok], heights[ok]])
-    h_max = np.nanmax(heights)
-    band = ok & (heights >= 0.2 * h_max) & (heights <= 0.8 * h_max) & (centres > centres[np.nanargmax(heights)])
-    if band.sum() < 3:
-        raise InputError("the heap's slope spans fewer than three rings: more particles, or smaller ones")
-    slope, intercept = np.polyfit(centres[band], heights[band], 1)
-    return float(math.degrees(math.atan(-slope))), surface, (float(slope), float(intercept))
-
-
-def _tube_mesh(radius, height, material, rotation, segments=48):
-    """An open vertical tube (axis z, from z = 0 to ``height``) of triangles whose normals face inwards."""
-    from millsim.dem import TriangleMesh
-
-    phi = np.linspace(0.0, 2 * math.pi, segments, endpoint=False)
-    ring = np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
-    vertices = np.vstack([np.column_stack([ring, np.zeros(segments)]),
-                          np.column_stack([ring, np.full(segments, height)])])
-    faces = []
-    for k in range(segments):
-        a, b = k, (k + 1) % segments
-        faces += [[a, segments + a, b], [b, segments + a, segments + b]]
-    return TriangleMesh(vertices, np.array(faces), material, rotation=rotation, name="tube")
-
-
 def _rotate_y(points, angle):
     """Points rotated by ``angle`` (rad) about +y (right hand: +x goes down for angle > 0)."""
     c, s = math.cos(angle), math.sin(angle)
@@ -403,5 +276,5 @@ def _rotate_y(points, angle):
     return np.column_stack([c * p[:, 0] + s * p[:, 2], p[:, 1], -s * p[:, 0] + c * p[:, 2]])
 
 
-TESTS = {"rebound": ReboundTest, "fastened_balls": FastenedBallsTest, "repose": ReposeTest}
-SOUGHT = {"rebound": "restitution", "fastened_balls": "friction", "repose": "friction"}
+TESTS = {"rebound": ReboundTest, "fastened_balls": FastenedBallsTest}
+SOUGHT = {"rebound": "restitution", "fastened_balls": "friction"}

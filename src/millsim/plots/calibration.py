@@ -25,17 +25,6 @@ def plot_calibration(result, path):
         a1.set(xlabel="x (mm)", ylabel="z (mm)", title="rebound test at the calibrated coefficient")
         a1.set_aspect("equal", adjustable="datalim")
         a1.legend(fontsize=8)
-    elif "surface_m" in traces:
-        surf = traces["surface_m"] * 1000
-        slope, intercept = traces["fit"]
-        a1.plot(surf[:, 0], surf[:, 1], "o", ms=3, color="C0", label="heap surface (top of the highest particle)")
-        x = np.linspace(surf[:, 0].min(), surf[:, 0].max(), 10)
-        a1.plot(x, slope * x + intercept * 1000, color="C3", label=f"fit: {result.check.value:.1f} deg")
-        a1.axvline(traces["tube_radius_m"] * 1000, color="0.5", ls=":", label="tube wall before the lift")
-        a1.set(xlabel="distance from the axis (mm)", ylabel="height (mm)",
-               title=f"heap of {traces['n_particles']} particles after the lift")
-        a1.set_aspect("equal", adjustable="datalim")
-        a1.legend(fontsize=8)
     else:
         a1.plot(traces["angle_deg"], np.asarray(traces["slip_speed_m_per_s"]) * 1000, color="C0")
         a1.axhline(traces["threshold_m_per_s"] * 1000, color="C3", ls="--", label="slip threshold")
