@@ -1,7 +1,7 @@
 """Virtual calibration tests (Lvov & Chitalov 2021, section 2.3) as DEM set-ups built from a case's materials.
 
-Each test takes the materials, the contact pairs and the contact model of a case (``CalibrationMaterials``), runs the
-engine on its own small set-up and returns one number that the lab test measures:
+Each test takes the materials, the contact pairs and the contact model of a case (``CalibrationMaterials``),
+runs the engine on its own small set-up and returns one number that the lab test measures:
 
 - ``rebound``: a sphere dropped onto an inclined plate; the horizontal distance from the strike to where it
   lands on the floor (m). It depends mostly on the particle-plate restitution (section 2.3.1-2.3.2).
@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from millsim._validation import InputError
+from millsim.constants import G
 
 
 @dataclass
@@ -40,7 +41,7 @@ class CalibrationMaterials:
     def coefficient(self, pair, name):
         return self.pairs[_pair_key(self.pairs, pair)][name]
 
-    def simulation(self, time_step_fraction, bodies, walls, gravity=(0.0, 0.0, -9.81)):
+    def simulation(self, time_step_fraction, bodies, walls, gravity=(0.0, 0.0, -G)):
         """An engine :class:`~millsim.dem.Simulation` for bodies of material ``bodies`` and walls of ``walls``
         (only those materials: a set-up whose bodies never touch each other needs no pair of theirs, and the
         engine's check of every pair is given the body-wall pair for it)."""
@@ -129,7 +130,7 @@ class ReboundTest:
         n = np.array([math.sin(a), 0.0, math.cos(a)])
         t = np.array([math.cos(a), 0.0, -math.sin(a)])
         sim = materials.simulation(self.time_step_fraction, self.particle_material, [self.plate_material])
-        half = self.plate_length_m / 2 + 2 * r
+        half = self.plate_length_m / 2 + r
         # the plate from 2R above the strike to plate_length below it, along the slope
         centre = (self.plate_length_m / 2 - r) * t
         sim.add_wall(_rectangle_mesh(centre, t, (0, 1, 0), half, 4 * r, self.plate_material))
@@ -137,7 +138,7 @@ class ReboundTest:
 
         sim.add_wall(Plane((0, 0, -self.impact_height_m), (0, 0, 1), self.plate_material, name="floor"))
         gap = 0.02 * r
-        speed = math.sqrt(2 * 9.81 * (self.drop_height_m - gap))
+        speed = math.sqrt(2 * G * (self.drop_height_m - gap))
         start = r * n + np.array([0.0, 0.0, gap])
         sim.add_particles([start], r, self.particle_material, velocities=[[0.0, 0.0, -speed]])
         lowest_plate_z = float((centre + half * t)[2])
@@ -163,7 +164,7 @@ class ReboundTest:
             raise InputError("the sphere never left the plate within the time allowed (it came to rest on it)")
         # clear of the plate nothing is in its way: the flight to the floor is ballistic
         drop = p[2] - (-self.impact_height_m + r)
-        g = 9.81
+        g = G
         t_land = (v[2] + math.sqrt(v[2] ** 2 + 2 * g * drop)) / g
         x_land = p[0] + v[0] * t_land
         times = np.linspace(0.0, t_land, 20)
@@ -171,7 +172,7 @@ class ReboundTest:
         return VirtualTestResult(float(x_land), "m", {
             "path_m": np.vstack([np.array(path), flight]), "radius_m": r, "incline_rad": a,
             "plate": np.array([centre - half * t, centre + half * t]), "floor_z_m": -self.impact_height_m,
-            "velocity_after_m_per_s": v, "impact_speed_m_per_s": math.sqrt(2 * 9.81 * self.drop_height_m)})
+            "velocity_after_m_per_s": v, "impact_speed_m_per_s": math.sqrt(2 * G * self.drop_height_m)})
 
 
 @dataclass
@@ -263,7 +264,6 @@ class FastenedBallsTest:
                                                             "threshold_m_per_s": self.slip_speed_m_per_s})
         raise InputError(f"the balls did not slide by max_angle = {self.max_angle_deg} deg: raise setup.max_angle "
                          f"(a friction of {math.tan(math.radians(self.max_angle_deg)):.2f} slides there)")
-
 
     def _friction(self, materials):
         return materials.coefficient((self.ball_material, self.plate_material), "friction")

@@ -1,4 +1,4 @@
-"""One sweep point on a Dask worker: run (or resume) its case in its own folder, and report a table row.
+"""One sweep point on a Dask worker: run (or resume) its case in its own folder, and say how it went.
 
 A point's folder is a normal results folder of ``millsim run`` (``summary.json`` and the rest), so any point can
 be opened, plotted or resumed on its own. A point is done when its ``point.json`` (written last) exists; a point
