@@ -94,3 +94,26 @@ def test_the_example_calibrations_are_valid(name):
     spec, materials = load_calibration(Path(__file__).parents[2] / "examples" / "calibration" / f"{name}.toml")
     spec.virtual_test().check()
     assert spec.test.low < spec.test.high and spec.measured_value() > 0
+
+
+BALLS = CALIBRATION.replace('kind = "rebound"', 'kind = "fastened_balls"').replace('measured = "{measured} mm"',
+                                                                                 'measured = "22 deg"')
+
+
+@pytest.mark.parametrize("setup, words", [
+    ('slip_speed = "-1 mm/s"', "setup.slip_speed = -0.001 m/s is invalid: it must be > 0"),
+    ('slide_distance = "0 mm"', "setup.slide_distance = 0.0 m is invalid: it must be > 0"),
+    ('tilt_rate = "0 deg/s"', "setup.tilt_rate = 0.0 is invalid: it must be > 0 (deg/s)"),
+    ('balls = 0', "setup.balls = 0 is invalid: 1 to 10"),
+    ('max_angle = "95 deg"', "0 <= start < max < 90 deg"),
+])
+def test_bad_fastened_ball_setups_name_the_field(setup, words):
+    from millsim._validation import InputError
+
+    text = BALLS.replace('[setup]\n', '[setup]\nball_material = "steel"\nplate_material = "ore"\n' + setup + '\n')
+    text = text.replace('particle_diameter = "11 mm"\ndrop_height = "100 mm"\nincline = "45 deg"\n'
+                        'impact_height = "145 mm"\n', '')
+    with pytest.raises(InputError) as err:
+        spec, _ = load_calibration(text)
+        spec.virtual_test().check()
+    assert words in str(err.value)

@@ -136,10 +136,11 @@ def test_local_workers_never_oversubscribe_the_cores():
         local_layout(4, workers=2, threads_per_worker=2, cores=2)
 
 
-def test_an_unreachable_scheduler_is_said_before_anything_runs(tmp_path):
+@pytest.mark.parametrize("address", ["tcp://127.0.0.1:9", "nonsense"])
+def test_an_unreachable_scheduler_is_said_before_anything_runs(tmp_path, address):
     from millsim.sweep import run_sweep
 
-    spec, root = load_sweep(GRID.replace("[overrides]", '[cluster]\nscheduler = "tcp://127.0.0.1:9"\n[overrides]'))
+    spec, root = load_sweep(GRID.replace("[overrides]", f'[cluster]\nscheduler = "{address}"\n[overrides]'))
     with pytest.raises(InputError, match="cannot reach a Dask scheduler there .* nothing was run"):
         run_sweep(spec, tmp_path / "out", root=root, connect_timeout_s=2)
     assert not (tmp_path / "out" / "points").exists()

@@ -207,6 +207,10 @@ class FastenedBallsTest:
             raise InputError(f"setup.tilt_rate = {self.tilt_rate_deg_per_s!r} is invalid: it must be > 0 (deg/s)")
         if not 1 <= self.balls <= 10:
             raise InputError(f"setup.balls = {self.balls!r} is invalid: 1 to 10")
+        for name, value, unit in (("settle", self.settle_s, "s"), ("slip_speed", self.slip_speed_m_per_s, "m/s"),
+                                  ("slide_distance", self.slide_distance_m, "m")):
+            if not (value > 0 and math.isfinite(value)):
+                raise InputError(f"setup.{name} = {value!r} {unit} is invalid: it must be > 0")
 
     def run(self, materials):
         from millsim.dem import Rotation

@@ -55,7 +55,7 @@ def sweep_client(cluster, n_points, client=None, connect_timeout_s=10.0):
     if cluster.scheduler:
         try:
             remote = distributed.Client(cluster.scheduler, timeout=connect_timeout_s)
-        except (OSError, TimeoutError) as err:
+        except (OSError, TimeoutError, ValueError) as err:  # ValueError: not an address at all
             raise InputError(f"cluster.scheduler = {cluster.scheduler!r}: cannot reach a Dask scheduler there "
                              f"({type(err).__name__}: {err}); nothing was run") from None
         try:
