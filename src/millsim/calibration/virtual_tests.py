@@ -280,5 +280,4 @@ def _rotate_y(points, angle):
     return np.column_stack([c * p[:, 0] + s * p[:, 2], p[:, 1], -s * p[:, 0] + c * p[:, 2]])
 
 
-TESTS = {"rebound": ReboundTest, "fastened_balls": FastenedBallsTest}
 SOUGHT = {"rebound": "restitution", "fastened_balls": "friction"}

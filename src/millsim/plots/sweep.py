@@ -54,7 +54,7 @@ def plot_output_against_input(table, output, against, path, group=None, title=No
     return Path(path)
 
 
-def plot_sweep(table, folder, points=None, title=None):
+def plot_sweep(table, folder, title=None):
     """The default figures of a sweep folder: ``sweep_power.png`` (net power against the first numeric input,
     a line per value of the second), ``sweep_<output>.png`` for toe, shoulder and collision frequency, and
     ``sweep_spectra.png`` (the cumulative collision energy spectra of every point done, as Tavares & Carvalho's

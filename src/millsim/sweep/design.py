@@ -101,13 +101,20 @@ def sweep_points(spec, base=None):
             overrides[SEED_FIELD] = seeds[k]
         points.append(SweepPoint(k, inputs, overrides))
     if base is not None:
-        for p in points:
-            try:
-                base.with_overrides(p.overrides)
-            except InputError as err:
-                given = ", ".join(f"{f} = {v!r}" for f, v in p.inputs.items())
-                raise InputError(f"sweep point {p.label} ({given}): {err}") from None
+        point_cases(base, points)
     return points
+
+
+def point_cases(base, points):
+    """{label: the point's :class:`~millsim.case.Case`}; a point whose overrides the base case refuses is named."""
+    cases = {}
+    for p in points:
+        try:
+            cases[p.label] = base.with_overrides(p.overrides)
+        except InputError as err:
+            given = ", ".join(f"{f} = {v!r}" for f, v in p.inputs.items())
+            raise InputError(f"sweep point {p.label} ({given}): {err}") from None
+    return cases
 
 
 def input_columns(points):

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from millsim._validation import InputError
-from millsim.sweep.design import base_case, input_columns, input_number, sweep_points
+from millsim.sweep.design import base_case, input_columns, input_number, point_cases, sweep_points
 from millsim.sweep.point import DONE, FAILED, PENDING, point_error, point_outputs, point_status, run_point
 
 
@@ -81,8 +81,8 @@ def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=N
 
     observer = observer or SweepObserver()
     base = base_case(spec, root)
-    points = sweep_points(spec, base)
-    cases = {p.label: base.with_overrides(p.overrides) for p in points}
+    points = sweep_points(spec)
+    cases = point_cases(base, points)
     if client is None and not spec.cluster.scheduler:
         from millsim.sweep.cluster import local_layout
 
@@ -104,7 +104,7 @@ def run_sweep(spec, output, *, root=".", spec_text=None, client=None, observer=N
     if figures:
         from millsim.plots.sweep import plot_sweep
 
-        plot_sweep(table, folder, points=points, title=spec.sweep.name)
+        plot_sweep(table, folder, title=spec.sweep.name)
     return SweepResult(table, folder, len(todo), skipped, failed)
 
 
