@@ -58,6 +58,22 @@ def test_half_stencil_finds_every_pair_once_in_dense_periodic_beds(length):
     assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin, length)
 
 
+def test_periodic_search_finds_the_same_pairs_for_bodies_outside_the_box():
+    # a charge placed below zlo or beyond zhi (as a user may hand it in) is searched as if wrapped
+    rng = np.random.default_rng(8)
+    n = 2000
+    rad = np.full(n, 0.005)
+    pos = rng.uniform(-0.1, 0.1, (n, 3))
+    pos[:, 2] = rng.uniform(0.0, 0.1, n)
+    shifted = pos.copy()
+    shifted[::3, 2] += 0.1
+    shifted[1::3, 2] -= 0.1
+    inside = build_pairs(pos, rad, 0.002, True, 0.0, 0.1)
+    outside = build_pairs(shifted, rad, 0.002, True, 0.0, 0.1)
+    assert listed_pairs(*outside) == listed_pairs(*inside) == brute_pairs(pos, rad, 0.002, 0.1)
+    assert np.diff(inside[0]).mean() > 1.5  # dense enough: 1.8 pairs per body in the half list
+
+
 @pytest.mark.parametrize("hint", [0.01, 1.0, 50.0])
 def test_one_pass_search_gives_the_counted_list_whatever_room_it_was_given(hint):
     # room for 1 % of the pairs (every block searched again), about right, or far too much

@@ -103,6 +103,18 @@ def test_sphere_sphere_takes_the_nearest_periodic_image():
     assert sphere_sphere(pos, 0, 1, False, 0.0)[2] == pytest.approx(-0.98, abs=1e-15)
 
 
+def test_nearest_image_is_the_rounded_image_without_a_division():
+    # dz - lz round(dz / lz), as the floor formula computed it, for separations within 1.5 box lengths
+    from millsim.dem.detection import nearest_image
+
+    rng = np.random.default_rng(4)
+    for lz in (0.012, 0.2, 1.0, 3.7):
+        dz = rng.uniform(-1.49 * lz, 1.49 * lz, 20000)
+        got = np.array([nearest_image(v, lz) for v in dz])
+        np.testing.assert_array_equal(got, dz - lz * np.floor(dz / lz + 0.5))
+        assert np.all(np.abs(got) <= 0.5 * lz)
+
+
 def _candidates():
     return (np.zeros(16, np.int64), np.zeros((16, 3)), np.zeros((16, 3)), np.zeros(16), np.zeros(16, np.int64))
 

@@ -44,13 +44,26 @@ SMOOTH_FACET_COS = math.cos(math.radians(15.0))  # facets whose normals differ b
 
 
 @njit(cache=True, inline="always")
+def nearest_image(dz, lz):
+    """The separation dz along a periodic length lz taken to its nearest image, dz - lz round(dz / lz), for
+    |dz| < 1.5 lz (positions wrapped into the box at each neighbour build, drifting less than the skin
+    since). Two comparisons instead of a division and a floor; the result is the same number."""
+    half = 0.5 * lz
+    if dz >= half:
+        return dz - lz
+    if dz < -half:
+        return dz + lz
+    return dz
+
+
+@njit(cache=True, inline="always")
 def sphere_sphere(pos, i, j, periodic_z, lz):
     """Separation vector x_i - x_j (nearest periodic image along z) and its squared length."""
     dx = pos[i, 0] - pos[j, 0]
     dy = pos[i, 1] - pos[j, 1]
     dz = pos[i, 2] - pos[j, 2]
     if periodic_z:
-        dz -= lz * math.floor(dz / lz + 0.5)
+        dz = nearest_image(dz, lz)
     return dx, dy, dz, dx * dx + dy * dy + dz * dz
 
 

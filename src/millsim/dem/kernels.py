@@ -3,6 +3,10 @@
 Forces are accumulated in one buffer per chunk of particles (``chunk_bounds``), then summed, so the
 parallel loops never write to the same element: the pair list is a half list and each pair is
 computed once.
+
+The step kernels compile with ``error_model="numpy"``: a division by zero gives inf or NaN, which the
+step loop's NaN test turns into a stop with a message, instead of a check before every division that
+would raise from inside the kernel.
 """
 
 from __future__ import annotations
@@ -53,7 +57,7 @@ from millsim.dem.pool import pool_give, pool_take
 INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each keeps its own largest displacement)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def pair_forces(particles, pairs, contact, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
@@ -313,7 +317,7 @@ def _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz, kin, abs
     return vrx, vry, vrz, omega[i, 0] - om_roll * ux, omega[i, 1] - om_roll * uy, omega[i, 2] - om_roll * uz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def wall_forces(particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wall_force_buf,
                 wall_torque_buf, ended_count, overflow_count, ended_rows):
     """Forces of all walls on the particles near them (added to ``force``/``torque``: in the step loop
@@ -498,7 +502,7 @@ def _drift(pos, pos_ref, dt, i, vx, vy, vz):
     return dx * dx + dy * dy + dz * dz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref):
     """Velocity Verlet, first half: v += (F/m + g) dt/2, x += v dt, omega += T/I dt/2.
 
@@ -526,7 +530,7 @@ def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed
     return _nan_max(part_max)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt, fixed, pos_ref,
                 go_on):
     """The end of a step in one pass over the particles: F = sum of the per-chunk buffers (left zero for

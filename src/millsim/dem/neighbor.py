@@ -19,6 +19,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from millsim.dem.detection import nearest_image
+
 LEVEL_RATIO = 2.0
 PAIR_INDEX = np.int32  # partner indices of the list: half the bytes the pair loop streams each step
 
@@ -92,7 +94,7 @@ def _bin_level(pos, members, lo, h, dims, periodic_z, zlo):
     return counts, cell_particles
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
             cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, blocks, block_bounds, write_lo, write_hi,
             exact, counts, pair_j):
@@ -170,7 +172,7 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
                                 dy = cell_xyzr[kk, 1] - yi
                                 dz = cell_xyzr[kk, 2] - zi
                                 if periodic_z:
-                                    dz -= lz * math.floor(dz / lz + 0.5)
+                                    dz = nearest_image(dz, lz)
                                 cut = ri + cell_xyzr[kk, 3] + skin
                                 if dx * dx + dy * dy + dz * dz < cut * cut:
                                     if w < w_end:
@@ -225,6 +227,11 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_
     n_levels = level_rmax.size
     lo, hi = bounding_box(pos)
     lz = zhi - zlo
+    if periodic_z and (lo[2] < zlo or hi[2] > zhi):
+        # the search's nearest-image test holds for separations under 1.5 lz: bodies inside the box
+        pos = pos.copy()
+        pos[:, 2] = zlo + np.mod(pos[:, 2] - zlo, lz)
+        lo, hi = bounding_box(pos)
     los = np.zeros((n_levels, 3))
     hs = np.zeros((n_levels, 3))
     dims = np.zeros((n_levels, 3), np.int64)

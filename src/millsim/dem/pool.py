@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from millsim.dem.detection import nearest_image
+
 POOL_HEADROOM = 0.25  # free rows per segment after a rebuild, as a share of its rows in use, and at least
 PAIR_POOL_MIN_FREE = 256  # ... this many for pairs (few segments: one per thread)
 WALL_POOL_MIN_FREE = 64  # ... and this many for walls (8 segments per thread)
@@ -124,7 +126,7 @@ def imminent_pair_contacts(pos, radius, pair_start, pair_j, src_row, chunk_bound
                 dy = pos[i, 1] - pos[j, 1]
                 dz = pos[i, 2] - pos[j, 2]
                 if periodic_z:
-                    dz -= lz * np.floor(dz / lz + 0.5)
+                    dz = nearest_image(dz, lz)
                 cut = radius[i] + radius[j] + gap
                 if dx * dx + dy * dy + dz * dz < cut * cut:
                     k += 1

@@ -65,7 +65,7 @@ def _now():
     return t
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads, buffers, events, n_events, counters,
               timers, profile):
     """Advance up to ``n_steps``; returns (steps done, stop reason, events now in the buffer).
