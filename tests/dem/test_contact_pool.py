@@ -89,3 +89,86 @@ def test_user_columns_follow_their_particles_through_sorting_removal_and_additio
     e = sim.state.columns["fracture_energy"]
     new = sim.state.particle_id == ids.max() + 1
     assert np.isnan(e[new]).all() and np.array_equal(e[~new], sim.state.particle_id[~new] * 1.5)
+
+
+def _touches_a_wall(sim, i):
+    """Whether particle i touches some wall now (the wall kernel's own detection)."""
+    from millsim.dem.detection import MAX_CELL_TRIANGLES, MAX_WALL_CANDIDATES, wall_candidates
+
+    m, t = MAX_WALL_CANDIDATES, MAX_CELL_TRIANGLES
+    scratch = (np.empty(m, np.int64), np.empty((m, 3)), np.empty((m, 3)), np.empty(m), np.empty(m, np.int64),
+               np.empty(m, np.int64), np.empty(t, np.int64), np.empty(t, np.int64), np.empty((t, 3)), np.empty(t))
+    zlo, zhi = sim.periodic_z
+    x, y, z = sim.state.position[i]
+    z = zlo + (z - zlo) % (zhi - zlo)
+    return wall_candidates(x, y, z, sim.state.radius[i], sim.model.walls, sim._wall_kin, *scratch) > 0
+
+
+def lifter_drum(angular_speed, positions):
+    from millsim.geometry import lifter_liner_mesh
+
+    sim = make_sim(steel(e=0.5, mu=0.5, youngs=1e7), "hertz", periodic_z=(0.0, 0.04))
+    sim.add_wall(lifter_liner_mesh(0.2, 0.04, 6, 0.02, 0.02, "wall", angular_speed=angular_speed, n_z=2))
+    sim.add_particles(positions, R, "steel")
+    return sim
+
+
+def test_a_turning_lifter_mesh_lists_only_particles_within_reach_and_every_touching_one():
+    # spheres at rest between the lifters, which turn into them at 2 m/s at the shell: at every step each
+    # sphere that touches the mesh is in the near-wall list (the list follows the turning mesh), and the
+    # list holds fewer than the annulus between lifter tips and shell that a turn-proof test would keep
+    from matplotlib.path import Path
+
+    from millsim.geometry.liners import lifter_liner_profile
+
+    g = np.arange(-0.093, 0.094, 0.0101)
+    xx, yy, zz = np.meshgrid(g, g, np.arange(3) * 0.0131 + 0.006, indexing="ij")
+    pos = np.stack([xx.ravel(), yy.ravel(), zz.ravel()], 1)
+    pos = pos[np.hypot(pos[:, 0], pos[:, 1]) > 0.06]
+    # in the cavity (inside the profile) and clear of every shell and lifter face by 0.1 mm
+    prof = lifter_liner_profile(0.2, 6, 0.02, 0.02)
+    a, b = prof, np.roll(prof, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("pkd,kd->pk", pos[:, None, :2] - a, ab) / np.einsum("kd,kd->k", ab, ab), 0.0, 1.0)
+    gap = np.linalg.norm(pos[:, None, :2] - (a + t[..., None] * ab), axis=-1).min(axis=1)
+    pos = pos[Path(prof).contains_points(pos[:, :2]) & (gap > R + 1e-4)]
+    sim = lifter_drum(20.0, pos)
+    sim.run(steps=1)
+    missed, listed, annulus = [], [], []
+
+    def check(s):
+        near = set(s._wall_contacts.near.tolist())
+        missed.extend(i for i in range(len(s.state)) if _touches_a_wall(s, i) and i not in near)
+        listed.append(len(near))
+        r = np.hypot(s._pairs.reference_position[:, 0], s._pairs.reference_position[:, 1])
+        annulus.append(np.count_nonzero(r > 0.08 - R - s.skin))
+
+    sim.attach(check, sim.time_step)
+    sim.run(0.03)  # a tenth of a turn
+    assert missed == []
+    # the first rebuilds are the mesh's alone (the spheres still at rest), the later ones those of the spheres
+    # it has knocked into motion
+    assert sim.rebuilds_by_cause["wall_motion"] >= 2 and sim.wall_contacts_lost == 0
+    assert sim.wall_contact_overflow == 0 and np.count_nonzero(sim.events["j"] < 0) > 20  # lifters hit spheres
+    assert max(n / a for n, a in zip(listed, annulus)) < 0.7  # 0.38-0.56 of it
+
+
+def test_a_turning_mesh_asks_for_a_rebuild_each_time_its_rim_would_move_half_the_skin():
+    """One sphere at rest on the axis, far from the mesh: only the mesh moves. After a rebuild at angle a0 the
+    step whose next angle a0 + (m + 1) omega dt puts the rim (rho_out) more than skin / 2 away rebuilds: a
+    rebuild every m steps."""
+    omega = 20.0
+    sim = lifter_drum(omega, [[0.0, 0.0, 0.02]])
+    sim.run(steps=1)
+    rho_out = float(sim.model.walls.radial_extent[0, 1])
+    assert rho_out == pytest.approx(0.1, rel=1e-9)
+    dt = sim.time_step
+    m = int(np.floor(0.5 * sim.skin / (rho_out * omega * dt))) - 1
+    while rho_out * omega * (m + 1) * dt <= 0.5 * sim.skin:
+        m += 1
+    start = dict(sim.rebuilds_by_cause)
+    n_steps = 50 * m
+    sim.run(steps=n_steps)
+    causes = {name: sim.rebuilds_by_cause[name] - start[name] for name in start}
+    assert causes["wall_motion"] in (n_steps // m - 1, n_steps // m)
+    assert causes["displacement"] == 0 and sim.near_wall_count() == 0

@@ -107,7 +107,8 @@ def test_a_lone_sphere_asks_for_a_rebuild_each_time_it_has_moved_half_the_skin()
     sim.run(steps=600)
     k = int(0.002 / (1.3 * 1e-4)) + 1  # 16 steps of 0.13 mm move a sphere past 2 mm
     causes = {name: sim.rebuilds_by_cause[name] - start[name] for name in start}
-    assert causes == {"displacement": 600 // k, "pair_pool": 0, "wall_pool": 0, "set_up_or_changed": 0}
+    assert causes == {"displacement": 600 // k, "wall_motion": 0, "pair_pool": 0, "wall_pool": 0,
+                      "set_up_or_changed": 0}
 
 
 def test_the_kernel_profile_accounts_for_the_step_loop_and_is_off_by_default():

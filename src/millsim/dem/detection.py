@@ -328,13 +328,76 @@ def store_mesh_candidate(k, w, t, feat, d, dx, dy, dz, cpx, cpy, cpz, ox, oy, oz
     return
 
 
+@njit(cache=True, inline="always")
+def _cell_triangle_within(bx, by, bz, reach, cell, base, mesh_tri, grid_start, grid_tris):
+    """Whether a triangle listed in one grid cell comes closer than ``reach`` to the body-frame point b."""
+    for k in range(grid_start[base + cell], grid_start[base + cell + 1]):
+        q = mesh_tri[grid_tris[k]]
+        dn = (bx - q[T_A]) * q[T_NORMAL] + (by - q[T_A + 1]) * q[T_NORMAL + 1] + (bz - q[T_A + 2]) * q[T_NORMAL + 2]
+        if dn >= reach or dn <= -reach:
+            continue
+        cpx, cpy, cpz, _ = closest_point_on_triangle(bx, by, bz, q[T_A], q[T_A + 1], q[T_A + 2], q[T_B], q[T_B + 1],
+                                                     q[T_B + 2], q[T_C], q[T_C + 1], q[T_C + 2])
+        dx, dy, dz = bx - cpx, by - cpy, bz - cpz
+        if dx * dx + dy * dy + dz * dz < reach * reach:
+            return True
+    return False
+
+
+@njit(cache=True)
+def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, grid_tris):
+    """Whether some triangle of a mesh, at its current angle, comes closer than ``reach`` to the point p.
+
+    Scans the grid cells that the ball of radius ``reach`` about p overlaps, its own cell first: a triangle
+    is listed in every cell it passes through, so the cell holding its closest point to p is among them.
+    """
+    ox, oy, oz = kin[K_ORIGIN], kin[K_ORIGIN + 1], kin[K_ORIGIN + 2]
+    bx, by, bz = rotate_about_axis(px - ox, py - oy, pz - oz, kin[K_AXIS], kin[K_AXIS + 1], kin[K_AXIS + 2],
+                                   kin[K_COS], -kin[K_SIN])
+    bx += ox
+    by += oy
+    bz += oz
+    h = meta[mesh, M_CELL]
+    lx, ly, lz = meta[mesh, M_LO], meta[mesh, M_LO + 1], meta[mesh, M_LO + 2]
+    nxg, nyg, nzg = int(meta[mesh, M_DIMS]), int(meta[mesh, M_DIMS + 1]), int(meta[mesh, M_DIMS + 2])
+    base = int(meta[mesh, M_OFFSET])
+    # the cells the ball's bounding box covers, clipped to the grid (which holds every triangle)
+    x0, x1 = max(math.floor((bx - reach - lx) / h), 0), min(math.floor((bx + reach - lx) / h), nxg - 1)
+    y0, y1 = max(math.floor((by - reach - ly) / h), 0), min(math.floor((by + reach - ly) / h), nyg - 1)
+    z0, z1 = max(math.floor((bz - reach - lz) / h), 0), min(math.floor((bz + reach - lz) / h), nzg - 1)
+    if x0 > x1 or y0 > y1 or z0 > z1:
+        return False
+    gx, gy, gz = math.floor((bx - lx) / h), math.floor((by - ly) / h), math.floor((bz - lz) / h)
+    own = -1
+    if 0 <= gx < nxg and 0 <= gy < nyg and 0 <= gz < nzg:
+        own = (gz * nyg + gy) * nxg + gx
+        if _cell_triangle_within(bx, by, bz, reach, own, base, mesh_tri, grid_start, grid_tris):
+            return True
+    r2 = reach * reach
+    for cz in range(z0, z1 + 1):
+        ez = max(lz + cz * h - bz, 0.0, bz - (lz + (cz + 1) * h))
+        for cy in range(y0, y1 + 1):
+            ey = max(ly + cy * h - by, 0.0, by - (ly + (cy + 1) * h))
+            for cx in range(x0, x1 + 1):
+                ex = max(lx + cx * h - bx, 0.0, bx - (lx + (cx + 1) * h))
+                cell = (cz * nyg + cy) * nxg + cx
+                # a cell whose box the ball does not reach holds no point within reach
+                if cell == own or ex * ex + ey * ey + ez * ez >= r2:
+                    continue
+                if _cell_triangle_within(bx, by, bz, reach, cell, base, mesh_tri, grid_start, grid_tris):
+                    return True
+    return False
+
+
 @njit(cache=True, parallel=True)
 def near_wall_particles(pos, radius, reach, walls, wall_kin):
-    """Indices (ascending) of the particles that can touch some wall while they move less than ``reach``.
+    """Indices (ascending) of the particles within ``reach`` of touching some wall, the walls where they are now.
 
-    Plane: signed distance < r + reach; cylinder (inside): R - rho < r + reach; mesh: the distance
-    rho from its rotation axis within [rho_in - r - reach, rho_out + r + reach] (``walls.radial_extent`` rows:
-    rho_in, rho_out), which holds at every angle of the mesh.
+    Plane: signed distance < r + reach; cylinder (inside): R - rho < r + reach; mesh: the distance rho from
+    its rotation axis within [rho_in - r - reach, rho_out + r + reach] (``walls.radial_extent`` rows: rho_in,
+    rho_out), and then some triangle closer than r + reach (:func:`mesh_within_reach`). A plane or cylinder
+    does not move; a mesh turns, so the list holds while a particle moves less than reach / 2 and the mesh
+    turns less than reach / (2 rho_out): the step loop rebuilds when either is exceeded.
     """
     n = pos.shape[0]
     keep = np.zeros(n, np.bool_)
@@ -363,7 +426,9 @@ def near_wall_particles(pos, radius, reach, walls, wall_kin):
                 a = qx * k[K_AXIS] + qy * k[K_AXIS + 1] + qz * k[K_AXIS + 2]
                 rx, ry, rz = qx - a * k[K_AXIS], qy - a * k[K_AXIS + 1], qz - a * k[K_AXIS + 2]
                 rho = math.sqrt(rx * rx + ry * ry + rz * rz)
-                if rho > wall_rho[w, 0] - r and rho < wall_rho[w, 1] + r:
+                if rho > wall_rho[w, 0] - r and rho < wall_rho[w, 1] + r and mesh_within_reach(
+                        px, py, pz, r, int(g[G_MESH]), k, walls.triangles, walls.grid_meta, walls.grid_start,
+                        walls.grid_triangles):
                     keep[i] = True
                     break
     return np.flatnonzero(keep)

@@ -51,8 +51,8 @@ from millsim.dem.pool import PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, empty_pool,
 from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
 from millsim.dem.state import ParticleState
 from millsim.dem.step import C_EVENT_FULL_SCANS, C_PAIR_CONTACTS_DROPPED, C_REBUILD_DISPLACEMENT, C_REBUILD_PAIR_POOL, \
-    C_REBUILD_WALL_POOL, C_WALL_CONTACTS_DROPPED, N_COUNTERS, N_TIMERS, STOP_EVENTS_FULL, STOP_FLUSH_AND_REBUILD, \
-    STOP_NAN, STOP_REBUILD, T_INTEGRATION, T_EVENTS, T_PAIRS, T_REBUILD, T_WALLS, run_block
+    C_REBUILD_WALL_MOTION, C_REBUILD_WALL_POOL, C_WALL_CONTACTS_DROPPED, N_COUNTERS, N_TIMERS, STOP_EVENTS_FULL, \
+    STOP_FLUSH_AND_REBUILD, STOP_NAN, STOP_REBUILD, T_INTEGRATION, T_EVENTS, T_PAIRS, T_REBUILD, T_WALLS, run_block
 from millsim.dem.structures import Box, ContactTables, Model, PairContacts, Particles, StepBuffers, WallContacts, \
     WallGeometry, WallLoads
 from millsim.dem.walls import Cylinder, map_wall_slots
@@ -135,9 +135,11 @@ class Simulation:
         self.pair_contacts_dropped = 0  # pair contacts skipped for want of a pool row (should stay 0)
         self.event_full_scans = 0  # steps whose ended contacts overflowed their lists (a slow serial scan)
         self.wall_contacts_lost = 0  # open wall contacts whose particle left the near-wall list (must stay 0)
-        # why the neighbour list was rebuilt: a particle moved half the skin, a history pool ran low (a rebuild
-        # with several causes counts in each), or the charge changed or was set up (Python side)
-        self.rebuilds_by_cause = {"displacement": 0, "pair_pool": 0, "wall_pool": 0, "set_up_or_changed": 0}
+        # why the neighbour list was rebuilt: a particle moved half the skin, a mesh turned half the skin at its
+        # rim, a history pool ran low (a rebuild with several causes counts in each), or the charge or a wall's
+        # angle changed, or the run was set up (Python side)
+        self.rebuilds_by_cause = {"displacement": 0, "wall_motion": 0, "pair_pool": 0, "wall_pool": 0,
+                                  "set_up_or_changed": 0}
         # with profile True, the wall time of each part of the step loop is summed here (s); see kernel_profile
         self._profile = False
         self._kernel_seconds = np.zeros(N_TIMERS)
@@ -268,6 +270,7 @@ class Simulation:
         self.walls[wall_index].rotation.angle = float(angle)
         if self._ready:
             self._wall_kin[wall_index, [K_ANGLE, K_COS, K_SIN]] = (float(angle), math.cos(angle), math.sin(angle))
+            self._rebuild()  # a mesh turned at once: which particles are near it is found again
 
     def wall_rotation(self, wall_index):
         """(unit axis, angular speed in rad/s) of a wall's rotation."""
@@ -405,7 +408,7 @@ class Simulation:
                                    np.zeros(2, np.int64), st.position.copy())
         self._wall_contacts = WallContacts(np.zeros(0, np.int64), np.zeros(0, np.int32),
                                            *empty_pool(WALL_POOL_WIDTH, min_free=WALL_POOL_MIN_FREE),
-                                           np.zeros(2, np.int64), self.wall_slots)
+                                           np.zeros(2, np.int64), self.wall_slots, np.zeros(len(self.walls)))
         self._buffers = StepBuffers(np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)))
         self._ready = True
         self._rebuild(first=True)
@@ -493,7 +496,7 @@ class Simulation:
         # a free row per near particle besides: a bed landing on a floor starts all its wall contacts at once
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
                         np.diff(wall_chunks), WALL_POOL_MIN_FREE)
-        self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns)
+        self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy())
         nb = chunks.size - 1
         force, torque = self._buffers.force, self._buffers.torque
         if force.shape != (nb, n, 3):
@@ -620,8 +623,8 @@ class Simulation:
         self.wall_contact_overflow += int(counters[C_WALL_CONTACTS_DROPPED])
         self.pair_contacts_dropped += int(counters[C_PAIR_CONTACTS_DROPPED])
         self.event_full_scans += int(counters[C_EVENT_FULL_SCANS])
-        for name, c in (("displacement", C_REBUILD_DISPLACEMENT), ("pair_pool", C_REBUILD_PAIR_POOL),
-                        ("wall_pool", C_REBUILD_WALL_POOL)):
+        for name, c in (("displacement", C_REBUILD_DISPLACEMENT), ("wall_motion", C_REBUILD_WALL_MOTION),
+                        ("pair_pool", C_REBUILD_PAIR_POOL), ("wall_pool", C_REBUILD_WALL_POOL)):
             self.rebuilds_by_cause[name] += int(counters[c])
 
     def _emit(self, rows):

@@ -45,8 +45,9 @@ C_PAIR_CONTACTS_DROPPED = 1  # no pool row (should stay 0)
 C_EVENT_FULL_SCANS = 2  # steps whose ended contacts overflowed their lists (a slow serial scan)
 C_REBUILD_DISPLACEMENT = 3  # rebuilds asked because a particle moved half the skin ...
 C_REBUILD_PAIR_POOL = 4  # ... because a pair-pool segment ran low ...
-C_REBUILD_WALL_POOL = 5  # ... because a wall-pool segment ran low (a rebuild with several causes counts in each)
-N_COUNTERS = 6
+C_REBUILD_WALL_POOL = 5  # ... because a wall-pool segment ran low ...
+C_REBUILD_WALL_MOTION = 6  # ... because a mesh would turn by half the skin (a rebuild with several causes counts in each)
+N_COUNTERS = 7
 
 # where a step's time goes when the driver profiles (float64 seconds, summed over calls)
 T_PAIRS = 0  # pair_forces
@@ -75,8 +76,10 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
     kinematics and the loads on them), ``buffers``: millsim.dem.structures. Accumulates per wall: force
     and torque of the last step, their time integrals (impulse and angular impulse about the wall's
     origin) and the work the wall's rotation did (torque . Omega dt). ``counters`` (C_*): contacts dropped,
-    full event scans and the causes of the rebuilds asked for. A history pool running low ends the
-    block with a rebuild, which lays it out with fresh headroom. With ``profile``, each kernel's wall time
+    full event scans and the causes of the rebuilds asked for. A particle that moved half the skin since the
+    last neighbour build, or a mesh that would turn by half the skin at its rim (the near-wall list holds
+    the particles within the skin of a wall where it was), ends the block with a rebuild; so does a history
+    pool running low, which the rebuild lays out with fresh headroom. With ``profile``, each kernel's wall time
     is added to ``timers`` (T_*).
 
     Each step: the walls turn to the new time; pair forces, then wall forces (into the first pair
@@ -93,7 +96,10 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
     wall_force_buf, wall_torque_buf = buffers.wall_force, buffers.wall_torque
     wall_kin, wall_force, wall_torque, wall_work = loads.kinematics, loads.force, loads.torque, loads.work
     wall_impulse, wall_angular_impulse = loads.impulse, loads.angular_impulse
-    half_skin_sq = 0.25 * skin * skin
+    half_skin = 0.5 * skin
+    half_skin_sq = half_skin * half_skin
+    rho_out = model.walls.radial_extent[:, 1]
+    built_angle = contacts.built_angle
     n_walls = model.walls.type.size
     n_pair_chunks = pairs.chunks.size - 1
     n_wall_chunks = contacts.chunks.size - 1
@@ -105,6 +111,13 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
     wall_ended_rows = np.zeros((n_wall_chunks, wall_cap, 2), np.int64)
     wall_over = np.zeros(n_wall_chunks, np.int64)
     pair_dropped = np.zeros(n_pair_chunks, np.int64)
+    for w in range(n_walls):
+        # a mesh turned (or set turning faster) since its near-wall list was made, beyond what the list covers
+        # at the first step's angle: rebuild before any step
+        a = wall_kin[w, K_ANGLE]
+        if a != built_angle[w] and rho_out[w] * abs(a + wall_kin[w, K_SPEED] * dt - built_angle[w]) > half_skin:
+            counters[C_REBUILD_WALL_MOTION] += 1
+            return 0, STOP_REBUILD, n_events
     t0 = _now() if profile else 0.0
     max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref)
     if profile:
@@ -168,18 +181,28 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
         # serial over every pair)
         full = n_events + 2 * k + 64 > events.shape[0]
         # why the block ends after this step, if it does (the displacement test is on the positions
-        # this step's forces were computed at, as before the first half of the next step)
+        # this step's forces were computed at, as before the first half of the next step; a mesh's on the
+        # angle of the next step, so that no step's wall forces see a mesh turned further than half the skin
+        # at its farthest point from the axis since the near-wall list was made)
         reason = -1
         moved = max_d2 > half_skin_sq
+        wall_moved = False
+        for w in range(n_walls):
+            # a plane's or cylinder's radial extent is 0: its surface does not move as it turns
+            swept = rho_out[w] * abs(wall_kin[w, K_ANGLE] + wall_kin[w, K_SPEED] * dt - built_angle[w])
+            if swept > half_skin:
+                wall_moved = True
         pair_pool_low = pool_low(pairs.pool_n_free, PAIR_POOL_MIN_FREE)
         wall_pool_low = pool_low(contacts.pool_n_free, WALL_POOL_MIN_FREE)
         if not math.isfinite(max_d2):
             reason = STOP_NAN
-        elif moved or pair_pool_low or wall_pool_low:
+        elif moved or wall_moved or pair_pool_low or wall_pool_low:
             # a rebuild is never skipped, even when the event buffer filled in the same step
             reason = STOP_FLUSH_AND_REBUILD if full else STOP_REBUILD
             if moved:
                 counters[C_REBUILD_DISPLACEMENT] += 1
+            if wall_moved:
+                counters[C_REBUILD_WALL_MOTION] += 1
             if pair_pool_low:
                 counters[C_REBUILD_PAIR_POOL] += 1
             if wall_pool_low:

@@ -65,6 +65,7 @@ WallContacts = namedtuple("WallContacts", [
     "hist", "touch", "pool_free", "pool_lo", "pool_n_free",
     "chunks",  # ranges of ``near``
     "n_slots",  # wall-contact slots per near particle
+    "built_angle",  # (W,) each wall's angle when ``near`` was found, rad
 ])
 
 WallLoads = namedtuple("WallLoads", [

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from millsim._validation import InputError
 
@@ -273,44 +273,6 @@ def mesh_radial_extent(tri, origin, axis):
     covers = np.all(side >= 0, axis=1) | np.all(side <= 0, axis=1)
     best[covers] = 0.0
     return float(best.min()), rho_out
-
-
-@njit(cache=True, parallel=True)
-def near_wall_particles(pos, radius, reach, wall_type, wall_geom, wall_kin, wall_rho):
-    """Indices (ascending) of the particles that can touch some wall while they move less than ``reach``.
-
-    Plane: signed distance < r + reach; cylinder (inside): R - rho < r + reach; mesh: the distance
-    rho from its rotation axis within [rho_in - r - reach, rho_out + r + reach] (``wall_rho`` rows:
-    rho_in, rho_out), which holds at every angle of the mesh.
-    """
-    n = pos.shape[0]
-    keep = np.zeros(n, np.bool_)
-    for i in prange(n):
-        px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
-        r = radius[i] + reach
-        for w in range(wall_type.size):
-            g = wall_geom[w]
-            if wall_type[w] == 0:
-                if (px - g[0]) * g[3] + (py - g[1]) * g[4] + (pz - g[2]) * g[5] < r:
-                    keep[i] = True
-                    break
-            elif wall_type[w] == 1:
-                qx, qy, qz = px - g[0], py - g[1], pz - g[2]
-                a = qx * g[3] + qy * g[4] + qz * g[5]
-                rx, ry, rz = qx - a * g[3], qy - a * g[4], qz - a * g[5]
-                if g[6] - math.sqrt(rx * rx + ry * ry + rz * rz) < r:
-                    keep[i] = True
-                    break
-            else:
-                k = wall_kin[w]
-                qx, qy, qz = px - k[0], py - k[1], pz - k[2]
-                a = qx * k[3] + qy * k[4] + qz * k[5]
-                rx, ry, rz = qx - a * k[3], qy - a * k[4], qz - a * k[5]
-                rho = math.sqrt(rx * rx + ry * ry + rz * rz)
-                if rho > wall_rho[w, 0] - r and rho < wall_rho[w, 1] + r:
-                    keep[i] = True
-                    break
-    return np.flatnonzero(keep)
 
 
 @njit(cache=True)

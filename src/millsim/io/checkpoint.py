@@ -14,8 +14,9 @@ from pathlib import Path
 from millsim._validation import InputError
 from millsim.io.atomic import atomic_path
 
-FORMAT = 5  # 5: cases have run.figures; 4: a millsim.run.MillRun whose engine may expect bodies (breakage inside
-# the DEM) and whose model may carry a DemBreakage; 3: the engine keeps its model and state in named structures
+FORMAT = 6  # 6: the engine's wall contacts keep the walls' angles at the last near-wall search; 5: cases have
+# run.figures; 4: a millsim.run.MillRun whose engine may expect bodies (breakage inside the DEM) and whose model
+# may carry a DemBreakage; 3: the engine keeps its model and state in named structures
 
 
 def write_checkpoint(path, obj, version):
@@ -33,7 +34,8 @@ def read_checkpoint(path, version):
     try:
         with open(path, "rb") as f:
             data = pickle.load(f)
-    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError) as err:
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, TypeError) as err:
+        # TypeError: a structure pickled by a millsim whose structures had other fields
         raise InputError(f"{str(path)!r} is not a readable millsim checkpoint ({type(err).__name__}: {err})") from None
     written_by = data.get("millsim_version") if isinstance(data, dict) else None
     if not isinstance(data, dict) or data.get("format") != FORMAT or written_by != version:
