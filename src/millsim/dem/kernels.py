@@ -331,6 +331,18 @@ def wall_forces(particles, walls, wall_kin, contacts, contact, box, dt, time, fo
     Contacts are found by millsim.dem.detection and matched to history slots by wall index and normal
     direction.
     """
+    # the chunk's work is a function of its own, called from a small parallel loop: compiled inside the
+    # parfor, the wall detection and contact law took Numba several times as long to compile
+    for c in prange(contacts.chunks.size - 1):
+        ended_count[c], overflow_count[c] = _wall_forces_of_chunk(np.int64(c), particles, walls, wall_kin, contacts, contact, box,
+                                                                  dt, time, force, torque, wall_force_buf[c],
+                                                                  wall_torque_buf[c], ended_rows)
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb, wtb,
+                          ended_rows):
+    """:func:`wall_forces` for the near particles of chunk ``c``; returns (contacts ended, contacts without a slot)."""
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     radius, mass, material = particles.radius, particles.mass, particles.material
     wall_material = walls.material
@@ -342,137 +354,132 @@ def wall_forces(particles, walls, wall_kin, contacts, contact, box, dt, time, fo
         contact.normal_stiffness
     model = contact.params
     periodic_z, zlo, lz = box.periodic_z, box.zlo, box.lz
-    n_chunks = chunk_bounds.size - 1
-    for c in prange(n_chunks):
-        wfb = wall_force_buf[c]
-        wtb = wall_torque_buf[c]
-        wfb[:, :] = 0.0
-        wtb[:, :] = 0.0
-        n_ended = 0
-        n_over = 0
-        cand_w = np.empty(MAX_WALL_CANDIDATES, np.int64)
-        cand_n = np.empty((MAX_WALL_CANDIDATES, 3))
-        cand_p = np.empty((MAX_WALL_CANDIDATES, 3))
-        cand_d = np.empty(MAX_WALL_CANDIDATES)
-        cand_tri = np.empty(MAX_WALL_CANDIDATES, np.int64)
-        cand_feat = np.empty(MAX_WALL_CANDIDATES, np.int64)
-        slot_used = np.empty(n_slots, np.bool_)
-        near_t = np.empty(MAX_CELL_TRIANGLES, np.int64)
-        near_feat = np.empty(MAX_CELL_TRIANGLES, np.int64)
-        near_p = np.empty((MAX_CELL_TRIANGLES, 3))
-        near_d2 = np.empty(MAX_CELL_TRIANGLES)
-        for kn in range(chunk_bounds[c], chunk_bounds[c + 1]):
-            i = wall_near[kn]
-            ri = radius[i]
-            px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
-            if periodic_z:
-                pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
-            nc = wall_candidates(px, py, pz, ri, walls, wall_kin, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat,
-                                 near_t, near_feat, near_p, near_d2)
-            # --- match candidates to history slots
-            for s in range(n_slots):
-                slot_used[s] = False
-            for k in range(nc):
-                w = cand_w[k]
-                best = -1
-                best_dot = 0.5
-                free = -1
-                for s in range(n_slots):
-                    q = kn * n_slots + s
-                    if wall_slot_wall[q] == w and not slot_used[s]:
-                        row = wall_slot_row[q]
-                        dot = (wall_hist[row, W_NORMAL] * cand_n[k, 0] + wall_hist[row, W_NORMAL + 1] * cand_n[k, 1]
-                               + wall_hist[row, W_NORMAL + 2] * cand_n[k, 2])
-                        if dot > best_dot:
-                            best_dot = dot
-                            best = s
-                    elif wall_slot_wall[q] < 0 and free < 0:
-                        free = s
-                slot = best if best >= 0 else free
-                if slot < 0:
-                    n_over += 1
-                    continue
-                q = kn * n_slots + slot
-                if best < 0:
-                    row = pool_take(wall_pool_free, wall_pool_lo, wall_pool_n_free, c)
-                    if row < 0:
-                        n_over += 1
-                        continue
-                    wall_touch[row] = TOUCH_NONE
-                    wall_slot_row[q] = row
-                    wall_slot_wall[q] = w
-                row = wall_slot_row[q]
-                slot_used[slot] = True
-                wall_hist[row, W_NORMAL] = cand_n[k, 0]
-                wall_hist[row, W_NORMAL + 1] = cand_n[k, 1]
-                wall_hist[row, W_NORMAL + 2] = cand_n[k, 2]
-                nx, ny, nz = cand_n[k, 0], cand_n[k, 1], cand_n[k, 2]
-                kin = wall_kin[w]
-                ox = cand_p[k, 0] - kin[K_ORIGIN]
-                oy = cand_p[k, 1] - kin[K_ORIGIN + 1]
-                oz = cand_p[k, 2] - kin[K_ORIGIN + 2]
-                arm = cand_d[k]  # centre to contact point
-                vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz,
-                                                                       kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
-                mi = material[i]
-                mw = wall_material[w]
-                delta = ri - cand_d[k]
-                f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
-                    wall_hist, row, wall_touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, mass[i], ri,
-                    epsd_rolling_inertia_wall(mass[i], ri), y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw],
-                    rest_tab[mi, mw], mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw], model, dt, time)
-                wall_touch[row] = t_new
-                fx = f_n * nx + ftx
-                fy = f_n * ny + fty
-                fz = f_n * nz + ftz
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[i, 2] += fz
-                cx = ny * ftz - nz * fty
-                cy = nz * ftx - nx * ftz
-                cz = nx * fty - ny * ftx
-                torque[i, 0] += -arm * cx - mrx
-                torque[i, 1] += -arm * cy - mry
-                torque[i, 2] += -arm * cz - mrz
-                # reaction on the wall: force -F at the contact point, torque about its origin
-                wfb[w, 0] -= fx
-                wfb[w, 1] -= fy
-                wfb[w, 2] -= fz
-                wtb[w, 0] += -(oy * fz - oz * fy) + mrx
-                wtb[w, 1] += -(oz * fx - ox * fz) + mry
-                wtb[w, 2] += -(ox * fy - oy * fx) + mrz
-            # --- slots not touched this step: their contact ended
+    wfb[:, :] = 0.0
+    wtb[:, :] = 0.0
+    n_ended = 0
+    n_over = 0
+    cand_w = np.empty(MAX_WALL_CANDIDATES, np.int64)
+    cand_n = np.empty((MAX_WALL_CANDIDATES, 3))
+    cand_p = np.empty((MAX_WALL_CANDIDATES, 3))
+    cand_d = np.empty(MAX_WALL_CANDIDATES)
+    cand_tri = np.empty(MAX_WALL_CANDIDATES, np.int64)
+    cand_feat = np.empty(MAX_WALL_CANDIDATES, np.int64)
+    slot_used = np.empty(n_slots, np.bool_)
+    near_t = np.empty(MAX_CELL_TRIANGLES, np.int64)
+    near_feat = np.empty(MAX_CELL_TRIANGLES, np.int64)
+    near_p = np.empty((MAX_CELL_TRIANGLES, 3))
+    near_d2 = np.empty(MAX_CELL_TRIANGLES)
+    for kn in range(chunk_bounds[c], chunk_bounds[c + 1]):
+        i = wall_near[kn]
+        ri = radius[i]
+        px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
+        if periodic_z:
+            pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
+        nc = wall_candidates(px, py, pz, ri, walls, wall_kin, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat,
+                             near_t, near_feat, near_p, near_d2)
+        # --- match candidates to history slots
+        for s in range(n_slots):
+            slot_used[s] = False
+        for k in range(nc):
+            w = cand_w[k]
+            best = -1
+            best_dot = 0.5
+            free = -1
             for s in range(n_slots):
                 q = kn * n_slots + s
-                if wall_slot_wall[q] >= 0 and not slot_used[s]:
+                if wall_slot_wall[q] == w and not slot_used[s]:
                     row = wall_slot_row[q]
-                    if wall_touch[row] != TOUCH_NONE and wall_touch[row] != TOUCH_ENDED:
-                        nx, ny, nz = wall_hist[row, W_NORMAL], wall_hist[row, W_NORMAL + 1], wall_hist[row, W_NORMAL + 2]
-                        w = wall_slot_wall[q]
-                        kin = wall_kin[w]
-                        ox = px - ri * nx - kin[K_ORIGIN]
-                        oy = py - ri * ny - kin[K_ORIGIN + 1]
-                        oz = pz - ri * nz - kin[K_ORIGIN + 2]
-                        vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(
-                            vel, omega, i, ri, nx, ny, nz, ox, oy, oz, kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
-                        vn = vrx * nx + vry * ny + vrz * nz
-                        wn = wrx * nx + wry * ny + wrz * nz
-                        # the wall is out of reach now: its gap extrapolated over the step's drift
-                        contact_separate(wall_hist, row, wall_hist[row, H_DELTA_OLD] - vn * dt,
-                                         (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
-                                         (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
-                                         (wrz - wn * nz) * dt)
-                        contact_record_point(wall_hist, row, px - ri * nx, py - ri * ny, pz - ri * nz)
-                        wall_touch[row] = TOUCH_ENDED
-                        if n_ended < ended_rows.shape[1]:
-                            ended_rows[c, n_ended, 0] = i
-                            ended_rows[c, n_ended, 1] = q
-                        n_ended += 1
-                    elif wall_touch[row] == TOUCH_NONE:
-                        _release_wall(wall_slot_wall, wall_slot_row, q, wall_touch, wall_pool_free, wall_pool_lo,
-                                      wall_pool_n_free, c)
-        ended_count[c] = n_ended
-        overflow_count[c] = n_over
+                    dot = (wall_hist[row, W_NORMAL] * cand_n[k, 0] + wall_hist[row, W_NORMAL + 1] * cand_n[k, 1]
+                           + wall_hist[row, W_NORMAL + 2] * cand_n[k, 2])
+                    if dot > best_dot:
+                        best_dot = dot
+                        best = s
+                elif wall_slot_wall[q] < 0 and free < 0:
+                    free = s
+            slot = best if best >= 0 else free
+            if slot < 0:
+                n_over += 1
+                continue
+            q = kn * n_slots + slot
+            if best < 0:
+                row = pool_take(wall_pool_free, wall_pool_lo, wall_pool_n_free, c)
+                if row < 0:
+                    n_over += 1
+                    continue
+                wall_touch[row] = TOUCH_NONE
+                wall_slot_row[q] = row
+                wall_slot_wall[q] = w
+            row = wall_slot_row[q]
+            slot_used[slot] = True
+            wall_hist[row, W_NORMAL] = cand_n[k, 0]
+            wall_hist[row, W_NORMAL + 1] = cand_n[k, 1]
+            wall_hist[row, W_NORMAL + 2] = cand_n[k, 2]
+            nx, ny, nz = cand_n[k, 0], cand_n[k, 1], cand_n[k, 2]
+            kin = wall_kin[w]
+            ox = cand_p[k, 0] - kin[K_ORIGIN]
+            oy = cand_p[k, 1] - kin[K_ORIGIN + 1]
+            oz = cand_p[k, 2] - kin[K_ORIGIN + 2]
+            arm = cand_d[k]  # centre to contact point
+            vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz,
+                                                                   kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
+            mi = material[i]
+            mw = wall_material[w]
+            delta = ri - cand_d[k]
+            f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
+                wall_hist, row, wall_touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, mass[i], ri,
+                epsd_rolling_inertia_wall(mass[i], ri), y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw],
+                rest_tab[mi, mw], mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw], model, dt, time)
+            wall_touch[row] = t_new
+            fx = f_n * nx + ftx
+            fy = f_n * ny + fty
+            fz = f_n * nz + ftz
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            cx = ny * ftz - nz * fty
+            cy = nz * ftx - nx * ftz
+            cz = nx * fty - ny * ftx
+            torque[i, 0] += -arm * cx - mrx
+            torque[i, 1] += -arm * cy - mry
+            torque[i, 2] += -arm * cz - mrz
+            # reaction on the wall: force -F at the contact point, torque about its origin
+            wfb[w, 0] -= fx
+            wfb[w, 1] -= fy
+            wfb[w, 2] -= fz
+            wtb[w, 0] += -(oy * fz - oz * fy) + mrx
+            wtb[w, 1] += -(oz * fx - ox * fz) + mry
+            wtb[w, 2] += -(ox * fy - oy * fx) + mrz
+        # --- slots not touched this step: their contact ended
+        for s in range(n_slots):
+            q = kn * n_slots + s
+            if wall_slot_wall[q] >= 0 and not slot_used[s]:
+                row = wall_slot_row[q]
+                if wall_touch[row] != TOUCH_NONE and wall_touch[row] != TOUCH_ENDED:
+                    nx, ny, nz = wall_hist[row, W_NORMAL], wall_hist[row, W_NORMAL + 1], wall_hist[row, W_NORMAL + 2]
+                    w = wall_slot_wall[q]
+                    kin = wall_kin[w]
+                    ox = px - ri * nx - kin[K_ORIGIN]
+                    oy = py - ri * ny - kin[K_ORIGIN + 1]
+                    oz = pz - ri * nz - kin[K_ORIGIN + 2]
+                    vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(
+                        vel, omega, i, ri, nx, ny, nz, ox, oy, oz, kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
+                    vn = vrx * nx + vry * ny + vrz * nz
+                    wn = wrx * nx + wry * ny + wrz * nz
+                    # the wall is out of reach now: its gap extrapolated over the step's drift
+                    contact_separate(wall_hist, row, wall_hist[row, H_DELTA_OLD] - vn * dt,
+                                     (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
+                                     (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
+                                     (wrz - wn * nz) * dt)
+                    contact_record_point(wall_hist, row, px - ri * nx, py - ri * ny, pz - ri * nz)
+                    wall_touch[row] = TOUCH_ENDED
+                    if n_ended < ended_rows.shape[1]:
+                        ended_rows[c, n_ended, 0] = i
+                        ended_rows[c, n_ended, 1] = q
+                    n_ended += 1
+                elif wall_touch[row] == TOUCH_NONE:
+                    _release_wall(wall_slot_wall, wall_slot_row, q, wall_touch, wall_pool_free, wall_pool_lo,
+                                  wall_pool_n_free, c)
+    return n_ended, n_over
 
 
 # ----------------------------------------------------------------------------------------------- integration
