@@ -164,6 +164,25 @@ def test_mesh_face_edge_and_vertex_contacts_equal_the_flat_plane(xy):
     np.testing.assert_allclose(mesh.wall_torque, plane.wall_torque, rtol=1e-9, atol=1e-14)
 
 
+def test_a_sphere_on_the_second_of_two_meshes_feels_what_it_feels_on_that_mesh_alone():
+    """Each mesh's grid cells index the concatenated cell lists after those of the meshes before it."""
+    xy = (0.013, 0.007)
+    alone = sphere_on(square_mesh(4), xy)
+    far = square_mesh(6)
+    far = TriangleMesh(far.vertices + [0.0, 0.0, -0.5], far.faces, "wall")  # out of reach, listed first
+    mats = steel(e=0.5, mu=0.3, mur=0.05, youngs=1e8)
+    sim = make_sim(mats, "hertz", rolling="epsd2", time_step_fraction=0.1)
+    sim.add_wall(far)
+    sim.add_wall(square_mesh(4))
+    sim.add_particles([[xy[0], xy[1], R - 1e-4]], R, "steel", velocities=[(0.2, 0.1, -0.3)],
+                      angular_velocities=[(5.0, -3.0, 2.0)])
+    sim.run(steps=3)
+    assert sim.n_contacts() == 1
+    np.testing.assert_allclose(sim.state.force, alone.state.force, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(sim.wall_force[1], alone.wall_force[0], rtol=1e-12, atol=1e-15)
+    assert np.all(sim.wall_force[0] == 0.0)
+
+
 def test_convex_mesh_edge_is_one_contact():
     # a box corner edge: two faces at 90 degrees meeting along the x axis at y = z = 0
     verts = np.array([[-0.05, 0, 0], [0.05, 0, 0], [0.05, -0.05, 0], [-0.05, -0.05, 0],

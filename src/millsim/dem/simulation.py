@@ -420,6 +420,7 @@ class Simulation:
         mesh_tris, mesh_meta, grid_starts, grid_tris = [], [], [], []
         tri_offset = 0
         grid_offset = 0
+        grid_entries = 0
         r_max = float(self.state.radius.max())
         self._walls_r_max = r_max  # the largest body the mesh grids and periodic images were built for
         for w in self.walls:
@@ -431,10 +432,13 @@ class Simulation:
                 packed.geom[G_MESH] = len(mesh_meta)
                 mesh_meta.append(meta)
                 mesh_tris.append(packed.triangles)
-                grid_starts.append(start)
+                # each mesh's cell starts index the concatenated cell lists, in which its own come after
+                # those of the meshes before it
+                grid_starts.append(start + grid_entries)
                 grid_tris.append(tris + tri_offset)
                 tri_offset += len(packed.triangles)
                 grid_offset += start.size
+                grid_entries += tris.size
             types.append(kind.code)
             geom.append(packed.geom)
             rho.append(packed.radial_extent)
