@@ -87,7 +87,7 @@ def test_bad_calibration_files_name_the_field(change, words):
     assert words in str(err.value)
 
 
-@pytest.mark.parametrize("name", ["ball_friction", "ore_steel_restitution"])
+@pytest.mark.parametrize("name", ["ball_friction", "ore_steel_restitution", "ore_repose"])
 def test_the_example_calibrations_are_valid(name):
     from pathlib import Path
 
@@ -115,5 +115,48 @@ def test_bad_fastened_ball_setups_name_the_field(setup, words):
                         'impact_height = "145 mm"\n', '')
     with pytest.raises(InputError) as err:
         spec, _ = load_calibration(text)
+        spec.virtual_test().check()
+    assert words in str(err.value)
+
+
+REPOSE = """
+[test]
+kind = "repose"
+measured = "39.1 deg"
+pair = ["ore", "ore"]
+low = 0.3
+high = 1.0
+[setup]
+{setup}
+[materials.ore]
+density = "2700 kg/m3"
+youngs_modulus = "100 MPa"
+[[contacts]]
+pair = ["ore", "ore"]
+restitution = 0.6
+friction = 0.8
+"""
+
+
+def test_a_repose_file_gives_the_set_up_in_si_units():
+    spec, _ = load_calibration(REPOSE.format(setup='fill_mass = "2.5 kg"\ntube_diameter = "80 mm"\n'
+                                                  'lift_speed = "5 cm/s"'))
+    test = spec.virtual_test()
+    assert (test.fill_mass_kg, test.tube_diameter_m, test.lift_speed_m_per_s) == pytest.approx((2.5, 0.08, 0.05))
+    assert test.particle_diameter_m == pytest.approx(0.01125) and spec.measured_value() == pytest.approx(39.1)
+
+
+@pytest.mark.parametrize("setup, words", [
+    ('fill_mass = "0 g"', "setup.fill_mass = 0.0 kg is invalid: it must be > 0"),
+    ('fill_mass = "3 m"', "has the wrong dimension: it must convert to kg"),
+    ('lift_speed = "-1 cm/s"', "setup.lift_speed = -0.01 m/s is invalid: it must be > 0"),
+    ('tube_diameter = "40 mm"', "setup.tube_diameter = 40 mm is invalid: it must be at least 4 particle diameters"),
+    ('size_spread = 0.7', "size_spread"),
+])
+def test_bad_repose_setups_name_the_field(setup, words):
+    from millsim._validation import InputError
+
+    with pytest.raises(InputError) as err:
+        spec, _ = load_calibration(REPOSE.format(setup=setup))
         spec.virtual_test().check()
     assert words in str(err.value)

@@ -2,8 +2,8 @@
 the materials (inline, as in a case file, or a case file's)::
 
     [test]
-    kind = "fastened_balls"      # "rebound" (restitution) or "fastened_balls" (friction)
-    measured = "22.4 deg"        # what the lab measured (rebound: a length, "182 mm")
+    kind = "fastened_balls"      # "rebound" (restitution); "fastened_balls", "repose" (friction)
+    measured = "22.4 deg"        # what the lab measured (rebound: a length, "182 mm"; the others an angle)
     pair = ["steel", "plate"]    # the contact pair whose coefficient is sought
     low = 0.2                    # the coefficient's range
     high = 0.7
@@ -30,7 +30,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from millsim._toml import read_toml, validation_message
 from millsim._validation import InputError
-from millsim.case.schema import Angle, AngularRate, ContactModelSpec, ContactPair, Length, Material, Time, Velocity
+from millsim.case.schema import (Angle, AngularRate, ContactModelSpec, ContactPair, Length, Mass, Material, Time,
+                                 Velocity)
 from millsim.sweep.spec import Cluster
 
 
@@ -39,8 +40,8 @@ class _Section(BaseModel):
 
 
 class LabTest(_Section):
-    kind: Literal["rebound", "fastened_balls"]
-    measured: str | float = Field(description="the lab result: a length for rebound, an angle for fastened_balls")
+    kind: Literal["rebound", "fastened_balls", "repose"]
+    measured: str | float = Field(description="the lab result: a length for rebound, an angle for the others")
     pair: tuple[str, str] = Field(description="the contact pair whose coefficient is sought")
     low: float = Field(description="lower end of the coefficient's range")
     high: float = Field(description="upper end of the coefficient's range")
@@ -86,6 +87,20 @@ class FastenedBallsSetup(_Section):
     time_step_fraction: float = Field(0.2, gt=0.0, le=1.0)
 
 
+class ReposeSetup(_Section):
+    particle_diameter: Length = "11.25 mm"
+    particle_material: str = "ore"
+    fill_mass: Mass = Field("6856 g", description="of the particles in the tube")
+    tube_diameter: Length = "103 mm"
+    size_spread: float = Field(0.11, ge=0.0, lt=0.5, description="radii uniform within +- this fraction")
+    lift_speed: Velocity = "2 cm/s"
+    settle: Time = "0.5 s"
+    rest_speed: Velocity = "5 mm/s"
+    max_rest: Time = "3 s"
+    seed: int = Field(0, ge=0)
+    time_step_fraction: float = Field(0.2, gt=0.0, le=1.0)
+
+
 class CalibrationSpec(_Section):
     test: LabTest
     setup: dict = Field(default_factory=dict)
@@ -96,6 +111,7 @@ class CalibrationSpec(_Section):
 
     def virtual_test(self):
         """The :mod:`~millsim.calibration.virtual_tests` object of ``[setup]``, in SI units."""
+        from millsim.calibration.granular_tests import ReposeTest
         from millsim.calibration.virtual_tests import FastenedBallsTest, ReboundTest
 
         try:
@@ -105,6 +121,14 @@ class CalibrationSpec(_Section):
                                    incline_deg=s.incline, impact_height_m=s.impact_height,
                                    particle_material=s.particle_material, plate_material=s.plate_material,
                                    plate_length_m=s.plate_length, time_step_fraction=s.time_step_fraction)
+            if self.test.kind == "repose":
+                s = ReposeSetup.model_validate(self.setup)
+                return ReposeTest(
+                    particle_diameter_m=s.particle_diameter, particle_material=s.particle_material,
+                    fill_mass_kg=s.fill_mass, tube_diameter_m=s.tube_diameter,
+                    size_spread=s.size_spread, lift_speed_m_per_s=s.lift_speed, settle_s=s.settle,
+                    rest_speed_m_per_s=s.rest_speed, max_rest_s=s.max_rest, seed=s.seed,
+                    time_step_fraction=s.time_step_fraction)
             s = FastenedBallsSetup.model_validate(self.setup)
             return FastenedBallsTest(ball_diameter_m=s.ball_diameter, ball_material=s.ball_material,
                                      plate_material=s.plate_material, balls=s.balls, start_angle_deg=s.start_angle,
@@ -118,7 +142,7 @@ class CalibrationSpec(_Section):
         """The measured value in the test's unit (m or deg)."""
         from millsim.case.quantities import parse_quantity
 
-        unit = {"rebound": "m", "fastened_balls": "deg"}[self.test.kind]
+        unit = "m" if self.test.kind == "rebound" else "deg"
         return parse_quantity("test.measured", self.test.measured, unit)
 
 

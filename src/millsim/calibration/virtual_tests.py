@@ -41,10 +41,12 @@ class CalibrationMaterials:
     def coefficient(self, pair, name):
         return self.pairs[_pair_key(self.pairs, pair)][name]
 
-    def simulation(self, time_step_fraction, bodies, walls, gravity=(0.0, 0.0, -G)):
+    def simulation(self, time_step_fraction, bodies, walls, gravity=(0.0, 0.0, -G), frictionless=()):
         """An engine :class:`~millsim.dem.Simulation` for bodies of material ``bodies`` and walls of ``walls``
         (only those materials: a set-up whose bodies never touch each other needs no pair of theirs, and the
-        engine's check of every pair is given the body-wall pair for it)."""
+        engine's check of every pair is given the body-wall pair for it). Each name in ``frictionless`` is a
+        further wall material, elastic as ``walls[0]``, whose contact with the bodies has its restitution and
+        no friction or rolling resistance (a guide that holds the bodies without holding them back)."""
         from millsim.dem import ContactModel, Materials, Simulation
 
         mats = Materials()
@@ -58,6 +60,10 @@ class CalibrationMaterials:
         if frozenset((bodies,)) not in mats.pairs:
             p = self.pairs[_pair_key(self.pairs, (bodies, walls[0]))]
             mats.set_pair(bodies, bodies, p["restitution"], p["friction"], p.get("rolling_friction", 0.0))
+        for name in frictionless:
+            mats.add(name, *self.materials[walls[0]])
+            p = self.pairs[_pair_key(self.pairs, (bodies, walls[0]))]
+            mats.set_pair(bodies, name, p["restitution"], 0.0, 0.0)
         return Simulation(mats, ContactModel(**self.contact_model), gravity=gravity,
                           time_step_fraction=time_step_fraction)
 
@@ -280,4 +286,4 @@ def _rotate_y(points, angle):
     return np.column_stack([c * p[:, 0] + s * p[:, 2], p[:, 1], -s * p[:, 0] + c * p[:, 2]])
 
 
-SOUGHT = {"rebound": "restitution", "fastened_balls": "friction"}
+SOUGHT = {"rebound": "restitution", "fastened_balls": "friction", "repose": "friction"}

@@ -41,6 +41,7 @@ def _time_or_auto():
 
 Length = _quantity("m")
 Time = _quantity("s")
+Mass = _quantity("kg")
 Density = _quantity("kg/m3")
 Pressure = _quantity("Pa")
 Velocity = _quantity("m/s")

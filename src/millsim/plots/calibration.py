@@ -8,8 +8,9 @@ from millsim.plots.spectra import _plt
 
 
 def plot_calibration(result, path):
-    """Left: the set-up at the calibrated coefficient (the rebound's path over the plate and floor, or the
-    fastened balls' speed down the tilting plate); right: every run's output against the coefficient, the
+    """Left: the set-up at the calibrated coefficient (the rebound's path over the plate and floor, the fastened
+    balls' speed down the tilting plate, or the heap's side view);
+    right: every run's output against the coefficient, the
     measured value and the coefficient found."""
     plt = _plt()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
@@ -25,6 +26,8 @@ def plot_calibration(result, path):
         a1.set(xlabel="x (mm)", ylabel="z (mm)", title="rebound test at the calibrated coefficient")
         a1.set_aspect("equal", adjustable="datalim")
         a1.legend(fontsize=8)
+    elif "sector_angles_deg" in traces:
+        _heap(a1, traces, result.check.value)
     else:
         a1.plot(traces["angle_deg"], np.asarray(traces["slip_speed_m_per_s"]) * 1000, color="C0")
         a1.axhline(traces["threshold_m_per_s"] * 1000, color="C3", ls="--", label="slip threshold")
@@ -47,3 +50,20 @@ def plot_calibration(result, path):
     a2.legend(fontsize=8)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _heap(ax, traces, angle):
+    """Side view of the heap (particles within a slice through its axis) and each sector's surface profile."""
+    p, r = traces["positions_m"], traces["radii_m"]
+    floor = traces["floor_top_m"]
+    near = np.abs(p[:, 1]) < 2 * r.mean()
+    ax.scatter(p[near, 0] * 1000, (p[near, 2] - floor) * 1000, s=4, color="0.55", label="particles near y = 0")
+    centres = traces["bin_centres_m"] * 1000
+    for k, h in enumerate(traces["surface_heights_m"]):
+        ax.plot(centres, h * 1000, color="C0", lw=0.8, alpha=0.6, label="surface, 8 sectors" if k == 0 else None)
+    ax.set(xlabel="distance from the tube's axis (mm)", ylabel="height above the floor (mm)",
+           title=f"heap at rest: flank at {angle:.1f} deg (sectors {traces['sector_angles_deg'].min():.1f}-"
+                 f"{traces['sector_angles_deg'].max():.1f})")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=8)
+

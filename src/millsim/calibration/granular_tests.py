@@ -1,0 +1,228 @@
+"""Virtual calibration tests of particle assemblies (Lvov & Chitalov 2021, section 2.3.3):
+
+- ``repose``: particles fill a tube standing on a rough floor; the tube is lifted and the particles run out into
+  a heap; the angle of the heap's flank (deg). It depends on the particle-particle friction and rolling
+  resistance (section 2.3.3: 39.1 deg for their ore).
+
+The set-up is built from a case's materials (:class:`~millsim.calibration.virtual_tests.CalibrationMaterials`)
+and returns a :class:`~millsim.calibration.virtual_tests.VirtualTestResult`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from millsim._validation import InputError
+from millsim.calibration.virtual_tests import VirtualTestResult
+
+# random loose packings of spheres of similar size: the solid fraction a settled fill is sized with
+SETTLED_SOLID_FRACTION = 0.6
+# the tube is frictionless (a material of its own, named apart from a case's)
+TUBE = "frictionless tube"
+
+
+def tube_mesh(radius_m, z_bottom_m, z_top_m, material, rotation=None, segments=64, name="tube"):
+    """The inside of an open tube about the z axis (no ends) as a triangle mesh, normals facing the axis; its
+    facets are ``segments`` chords of the circle of ``radius_m``, so its inner face lies between
+    radius cos(pi/segments) and radius."""
+    from millsim.dem import Rotation, TriangleMesh
+
+    phi = 2 * math.pi * np.arange(segments) / segments
+    ring = np.column_stack([radius_m * np.cos(phi), radius_m * np.sin(phi)])
+    vertices = np.vstack([np.column_stack([ring, np.full(segments, z_bottom_m)]),
+                          np.column_stack([ring, np.full(segments, z_top_m)])])
+    b, t = np.arange(segments), segments + np.arange(segments)
+    b1, t1 = np.roll(b, -1), np.roll(t, -1)
+    faces = np.vstack([np.column_stack([b, t, b1]), np.column_stack([b1, t, t1])])
+    return TriangleMesh(vertices, faces, material, rotation=rotation or Rotation(), name=name)
+
+
+def particle_radii(count, diameter_m, size_spread, rng):
+    """``count`` radii drawn uniformly within +-``size_spread`` of ``diameter_m`` / 2 (a narrow spread keeps
+    equal spheres from packing into crystals, which neither heaps nor slides like a granular material)."""
+    return diameter_m / 2 * (1 + size_spread * rng.uniform(-1.0, 1.0, count))
+
+
+def particles_for_mass(mass_kg, diameter_m, size_spread, density, rng):
+    """Radii of as many particles as make up ``mass_kg`` (at least one)."""
+    mean_volume = math.pi / 6 * diameter_m**3 * (1 + size_spread**2)  # E[(1 + s u)^3], u uniform in [-1, 1]
+    count = max(1, int(round(mass_kg / (density * mean_volume))))
+    return particle_radii(count, diameter_m, size_spread, rng)
+
+
+def lattice_in_cylinder(radii, cylinder_radius_m, z_bottom_m, rng):
+    """Centres for spheres of ``radii`` on a square lattice inside a cylinder about the z axis, layer above
+    layer from ``z_bottom_m``, 5 % apart at the largest radius and jittered by 2 % of the spacing: a loose fill
+    that settles under gravity. Returns (N, 3) and the height of the top layer."""
+    spacing = 2.1 * radii.max()
+    reach = cylinder_radius_m - 1.05 * radii.max()
+    if reach < 0:
+        raise InputError(f"the particles (largest diameter {2000 * radii.max():.1f} mm) do not fit inside the "
+                         f"{2000 * cylinder_radius_m:.1f} mm cylinder")
+    k = np.arange(-int(reach / spacing), int(reach / spacing) + 1) * spacing
+    x, y = (a.ravel() for a in np.meshgrid(k, k))
+    inside = x**2 + y**2 <= reach**2
+    layer = np.column_stack([x[inside], y[inside]])
+    n_layers = -(-len(radii) // len(layer))
+    rows = []
+    for j in range(n_layers):
+        z = z_bottom_m + 1.05 * radii.max() + j * spacing
+        rows.append(np.column_stack([layer + rng.uniform(-0.02, 0.02, layer.shape) * spacing,
+                                     np.full(len(layer), z)]))
+    points = np.vstack(rows)[:len(radii)]
+    return points, float(points[:, 2].max())
+
+
+def _settle(sim, duration_s, quiet_s=0.05):
+    """Let a fill fall for ``duration_s``, then take the velocities away every millisecond for ``quiet_s`` and
+    let it rest as long again: a packing at rest, not one still ringing from its fall."""
+    sim.run(steps=1)
+    sim.run(duration=max(duration_s - sim.time, sim.time_step))
+    steps = max(1, int(round(0.001 / sim.time_step)))
+    for _ in range(int(round(quiet_s / 0.001))):
+        sim.run(steps=steps)
+        sim.state.velocity[:] = 0.0
+        sim.state.angular_velocity[:] = 0.0
+    sim.run(duration=quiet_s)
+
+
+def _check_positive(**values):
+    for name, (value, unit) in values.items():
+        if not (value > 0 and math.isfinite(value)):
+            raise InputError(f"setup.{name} = {value!r} {unit} is invalid: it must be > 0")
+
+
+def heap_flank_angle(positions, radii, floor_z_m, bin_width_m, sectors=8, band=(0.2, 0.8)):
+    """The angle (deg) of a heap's flank about the vertical axis through x = y = 0: in each of ``sectors``
+    azimuthal sectors, the surface is the highest particle top (z + r) in each radial bin of ``bin_width_m``, at
+    that particle's distance from the axis; a straight line is fitted to the bins whose top lies within ``band``
+    of the sector's highest (the flank, without the heap's top and its foot). Returns the mean over sectors, the
+    sectors' angles and the surface profiles (bin centres, heights above ``floor_z_m``, NaN where empty)."""
+    p = np.asarray(positions, float)
+    top = p[:, 2] + np.asarray(radii, float) - floor_z_m
+    rho = np.hypot(p[:, 0], p[:, 1])
+    phi = np.mod(np.arctan2(p[:, 1], p[:, 0]), 2 * math.pi)
+    sector = np.minimum((phi / (2 * math.pi) * sectors).astype(int), sectors - 1)
+    n_bins = int(rho.max() / bin_width_m) + 1
+    centres = (np.arange(n_bins) + 0.5) * bin_width_m
+    angles, profiles = [], []
+    for s in range(sectors):
+        mine = np.flatnonzero(sector == s)
+        b = (rho[mine] / bin_width_m).astype(int)
+        order = np.lexsort((top[mine], b))  # by bin, then top: the last of each bin is its highest
+        last = np.flatnonzero(np.r_[b[order][1:] != b[order][:-1], True])
+        highest = mine[order[last]]
+        h, at = np.full(n_bins, np.nan), np.full(n_bins, np.nan)
+        h[b[order[last]]], at[b[order[last]]] = top[highest], rho[highest]
+        profiles.append(h)
+        peak_bin = int(np.nanargmax(h))
+        peak = h[peak_bin]
+        # the flank: outward from the heap's highest bin, down to where the surface first falls below the band
+        flank = []
+        for k in range(peak_bin, n_bins):
+            if not np.isfinite(h[k]) or h[k] < band[0] * peak:
+                break
+            if h[k] <= band[1] * peak:
+                flank.append(k)
+        if len(flank) < 3:
+            raise InputError(f"the heap's flank in sector {s} spans {len(flank)} bins of {bin_width_m * 1000:g} mm: "
+                             f"too few for a slope (a larger fill, or smaller particles, make a taller heap)")
+        slope = np.polyfit(at[flank], h[flank], 1)[0]
+        angles.append(math.degrees(math.atan(-slope)))
+    return float(np.mean(angles)), np.array(angles), centres, np.array(profiles)
+
+
+@dataclass
+class ReposeTest:
+    """A tube of ``tube_diameter_m`` stands on a rough floor and holds ``fill_mass_kg`` of particles (section
+    2.3.3: 6856 g of ore in a 103 mm tube lifted at about 2 cm/s); it is lifted at ``lift_speed_m_per_s`` until
+    clear of the fill and the particles run out into a heap. Result: the angle of the heap's flank (deg, see
+    :func:`heap_flank_angle`) once the heap is at rest (nine particles in ten slower than ``rest_speed_m_per_s``,
+    or after ``max_rest_s``).
+
+    The floor is a layer of fixed particles of the same material and sizes on a plane, reaching beyond the foot
+    of a heap of 20 deg (a flat floor lets the lowest spheres roll away and spreads any heap of spheres). The
+    tube is frictionless (the lab's smooth plastic), a triangle mesh turning about a horizontal axis 1000 m
+    away, so that it rises at the lift speed and tilts by 1e-3 rad per metre of lift (0.1 mm off its axis after
+    a 0.5 m lift)."""
+
+    particle_diameter_m: float
+    particle_material: str
+    fill_mass_kg: float = 6.8563
+    tube_diameter_m: float = 0.103
+    size_spread: float = 0.11  # seed 001's -12.5+10 mm ore
+    lift_speed_m_per_s: float = 0.02
+    settle_s: float = 0.5
+    rest_speed_m_per_s: float = 0.005
+    max_rest_s: float = 3.0
+    seed: int = 0
+    time_step_fraction: float = 0.2
+
+    output = "angle of repose"
+    unit = "deg"
+    LIFT_ARM_M = 1000.0
+
+    def check(self):
+        _check_positive(particle_diameter=(self.particle_diameter_m, "m"), fill_mass=(self.fill_mass_kg, "kg"),
+                        tube_diameter=(self.tube_diameter_m, "m"), lift_speed=(self.lift_speed_m_per_s, "m/s"),
+                        settle=(self.settle_s, "s"), rest_speed=(self.rest_speed_m_per_s, "m/s"),
+                        max_rest=(self.max_rest_s, "s"))
+        if not 0 <= self.size_spread < 0.5:
+            raise InputError(f"setup.size_spread = {self.size_spread!r} is invalid: it must lie in [0, 0.5)")
+        if not self.tube_diameter_m >= 4 * self.particle_diameter_m:
+            raise InputError(f"setup.tube_diameter = {self.tube_diameter_m * 1000:g} mm is invalid: it must be at "
+                             f"least 4 particle diameters ({4000 * self.particle_diameter_m:g} mm)")
+
+    def run(self, materials):
+        from millsim.dem import Plane, Rotation
+
+        self.check()
+        rng = np.random.default_rng(self.seed)
+        density = materials.materials[self.particle_material][0]
+        radii = particles_for_mass(self.fill_mass_kg, self.particle_diameter_m, self.size_spread, density, rng)
+        bulk = float(np.sum(4 / 3 * math.pi * radii**3)) / SETTLED_SOLID_FRACTION
+        # the rough floor: fixed spheres on a square lattice, as far as the foot of a 20 deg heap and 3 d beyond
+        foot = (3 * bulk / (math.pi * math.tan(math.radians(20.0)))) ** (1 / 3) + 3 * self.particle_diameter_m
+        spacing = 2.04 * radii.max()
+        k = np.arange(-int(foot / spacing), int(foot / spacing) + 1) * spacing
+        x, y = (a.ravel() for a in np.meshgrid(k, k))
+        inside = x**2 + y**2 <= foot**2
+        base_r = particle_radii(int(inside.sum()), self.particle_diameter_m, self.size_spread, rng)
+        base = np.column_stack([x[inside], y[inside], base_r])
+        floor_top = 2 * float(base_r.mean())
+        tube_r = self.tube_diameter_m / 2
+        bottom = 2 * float(base_r.max()) + radii.min() / 3
+        points, top = lattice_in_cylinder(radii, tube_r, bottom, rng)
+
+        sim = materials.simulation(self.time_step_fraction, self.particle_material, [self.particle_material],
+                                   frictionless=(TUBE,))
+        sim.add_wall(Plane((0, 0, 0), (0, 0, 1), self.particle_material, name="floor"))
+        # a lift: the tube turns about a horizontal axis far off, so its surface moves up at the lift speed
+        lift = Rotation((-self.LIFT_ARM_M, 0.0, 0.0), (0.0, 1.0, 0.0), 0.0)
+        tube = sim.add_wall(tube_mesh(tube_r, bottom, top + 4 * radii.max(), TUBE, rotation=lift))
+        sim.add_particles(base, base_r, self.particle_material, fixed=True)
+        sim.add_particles(points, radii, self.particle_material)
+        _settle(sim, self.settle_s)
+        sim.set_wall_angular_speed(tube, -self.lift_speed_m_per_s / self.LIFT_ARM_M)
+        free = ~sim.state.fixed
+        lift_height = top + 2 * radii.max() - bottom
+        sim.run(duration=lift_height / self.lift_speed_m_per_s)
+        sim.set_wall_angular_speed(tube, 0.0)
+        rest_from = sim.time
+        while sim.time - rest_from < self.max_rest_s:
+            sim.run(duration=0.05)
+            free = ~sim.state.fixed
+            # 90 % of the particles slower than this: the heap, not the few that roll off across the floor
+            speed = float(np.quantile(np.linalg.norm(sim.state.velocity[free], axis=1), 0.9))
+            if speed < self.rest_speed_m_per_s:
+                break
+        pos, r = sim.state.position[free], sim.state.radius[free]
+        value, sector_angles, centres, profiles = heap_flank_angle(pos, r, floor_top, 2 * float(r.mean()))
+        return VirtualTestResult(value, "deg", {
+            "sector_angles_deg": sector_angles, "bin_centres_m": centres, "surface_heights_m": profiles,
+            "positions_m": pos.copy(), "radii_m": r.copy(), "particles": len(radii), "floor_particles": len(base_r),
+            "floor_top_m": floor_top, "tube_radius_m": tube_r, "rest_speed_m_per_s": speed,
+            "rest_s": sim.time - rest_from, "lifted_m": lift_height})

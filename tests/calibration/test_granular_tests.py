@@ -1,0 +1,70 @@
+"""The angle-of-repose test (seed 001 section 2.3.3): the heap's flank read off a cone of known angle, and the
+angle of repose rising with friction and with rolling resistance."""
+
+import math
+
+import numpy as np
+import pytest
+
+from millsim._validation import InputError
+from millsim.calibration import CalibrationMaterials, ReposeTest, heap_flank_angle
+
+SOFT = 1e8  # Pa: softened, as the seed cases (neither output depends on it)
+
+
+def _materials(mu_pp, mu_pw, rolling=0.0):
+    return CalibrationMaterials({"ore": (2700.0, SOFT, 0.25), "steel": (7800.0, SOFT, 0.3)},
+                                {("ore", "ore"): {"restitution": 0.5, "friction": mu_pp, "rolling_friction": rolling},
+                                 ("ore", "steel"): {"restitution": 0.5, "friction": mu_pw,
+                                                    "rolling_friction": rolling}},
+                                {"normal": "hertz", "rolling": "epsd2"})
+
+
+@pytest.mark.parametrize("alpha", [25.0, 39.1])
+def test_the_flank_of_a_cone_of_particles_is_the_cone_angle(alpha):
+    """A jittered lattice of 10 mm spheres cut to a cone: the flank within 0.75 deg (the lattice's steps)."""
+    rng = np.random.default_rng(1)
+    d, foot = 0.01, 0.25
+    k = np.arange(-foot, foot, d)
+    x, y, z = np.meshgrid(k, k, np.arange(d / 2, foot, 0.9 * d))
+    p = np.column_stack([x.ravel(), y.ravel(), z.ravel()]) + rng.uniform(-0.2, 0.2, (x.size, 3)) * d
+    inside = p[:, 2] + d / 2 <= (foot - np.hypot(p[:, 0], p[:, 1])) * math.tan(math.radians(alpha))
+    angle, sectors, _, _ = heap_flank_angle(p[inside], np.full(inside.sum(), d / 2), 0.0, d)
+    assert angle == pytest.approx(alpha, abs=0.75)
+    assert np.ptp(sectors) < 2.0
+
+
+def test_a_heap_too_flat_for_a_slope_says_so():
+    p = np.column_stack([np.linspace(0, 0.1, 20), np.zeros(20), np.full(20, 0.005)])
+    with pytest.raises(InputError, match="too few for a slope"):
+        heap_flank_angle(p, np.full(20, 0.005), 0.0, 0.01)
+
+
+REPOSE = dict(particle_diameter_m=0.008, particle_material="ore", fill_mass_kg=0.3, tube_diameter_m=0.05,
+              lift_speed_m_per_s=0.1, settle_s=0.3, max_rest_s=1.0)
+
+
+def _apart(a, b):
+    """How many standard errors (of the sectors' means) the angles of two heaps are apart."""
+    sa, sb = a.traces["sector_angles_deg"], b.traces["sector_angles_deg"]
+    return (b.value - a.value) / np.sqrt(sa.var(ddof=1) / sa.size + sb.var(ddof=1) / sb.size)
+
+
+def test_the_angle_of_repose_rises_with_friction():
+    """410 spheres of 8 mm with EPSD2 rolling resistance 0.3, lifted from a 50 mm tube at 0.1 m/s: friction 0.2
+    and 0.8 (16.6 and 22.2 deg, sectors 12-21 and 16-25 deg) are more than 2 standard errors apart."""
+    low, high = (ReposeTest(**REPOSE).run(_materials(mu, mu, rolling=0.3)) for mu in (0.2, 0.8))
+    assert 10.0 < low.value < high.value < 35.0
+    assert _apart(low, high) > 2.0
+
+
+@pytest.mark.validate
+def test_the_angle_of_repose_rises_with_rolling_resistance():
+    """Friction 0.8: no rolling resistance against EPSD2 0.3 (14.2 against 22.2 deg)."""
+    rolling, locked = (ReposeTest(**REPOSE).run(_materials(0.8, 0.8, rolling=mr)) for mr in (0.0, 0.3))
+    assert _apart(rolling, locked) > 2.0
+
+
+def test_a_repose_tube_narrower_than_four_particles_is_refused():
+    with pytest.raises(InputError, match="tube_diameter = 30 mm is invalid"):
+        ReposeTest(**{**REPOSE, "tube_diameter_m": 0.03}).run(_materials(0.5, 0.5))
