@@ -9,9 +9,8 @@ from millsim.plots.spectra import _plt
 
 def plot_calibration(result, path):
     """Left: the set-up at the calibrated coefficient (the rebound's path over the plate and floor, the fastened
-    balls' speed down the tilting plate, or the heap's side view);
-    right: every run's output against the coefficient, the
-    measured value and the coefficient found."""
+    balls' speed down the tilting plate, or the heap's side view); right: every run's output against the
+    coefficient, the measured value and the coefficient found."""
     plt = _plt()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     traces, unit = result.check.traces, result.check.unit
@@ -66,4 +65,3 @@ def _heap(ax, traces, angle):
                  f"{traces['sector_angles_deg'].max():.1f})")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=8)
-
