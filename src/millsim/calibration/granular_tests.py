@@ -111,6 +111,8 @@ def heap_flank_angle(positions, radii, floor_z_m, bin_width_m, sectors=8, band=(
     angles, profiles = [], []
     for s in range(sectors):
         mine = np.flatnonzero(sector == s)
+        if mine.size == 0:
+            raise InputError(f"no particle lies in sector {s} of {sectors} about the heap's axis: there is no heap")
         b = (rho[mine] / bin_width_m).astype(int)
         order = np.lexsort((top[mine], b))  # by bin, then top: the last of each bin is its highest
         last = np.flatnonzero(np.r_[b[order][1:] != b[order][:-1], True])
