@@ -1,5 +1,5 @@
-"""The angle-of-repose test (seed 001 section 2.3.3): the heap's flank read off a cone of known angle, and the
-angle of repose rising with friction and with rolling resistance."""
+"""The angle-of-repose test (seed 001 section 2.3.3): the heap's flank read off a cone of known angle, a heap at
+rest at its angle, and (validate) the angle of repose rising with friction and with rolling resistance."""
 
 import math
 
@@ -50,6 +50,16 @@ def _apart(a, b):
     return (b.value - a.value) / np.sqrt(sa.var(ddof=1) / sa.size + sb.var(ddof=1) / sb.size)
 
 
+def test_a_heap_of_spheres_with_rolling_resistance_comes_to_rest_at_its_angle():
+    """Friction 0.8, EPSD2 0.3 (the run of the friction test below, alone): 22.2 deg measured, sectors 16.5-25.4;
+    within 4.5 deg (about 4 standard errors of the sectors' mean), and at rest."""
+    result = ReposeTest(**REPOSE).run(_materials(0.8, 0.8, rolling=0.3))
+    assert result.value == pytest.approx(22.2, abs=4.5)
+    assert result.traces["rest_speed_m_per_s"] < REPOSE.get("rest_speed_m_per_s", 0.005)
+    assert result.traces["floor_particles"] > 0 and result.traces["particles"] == 410
+
+
+@pytest.mark.validate
 def test_the_angle_of_repose_rises_with_friction():
     """410 spheres of 8 mm with EPSD2 rolling resistance 0.3, lifted from a 50 mm tube at 0.1 m/s: friction 0.2
     and 0.8 (16.6 and 22.2 deg, sectors 12-21 and 16-25 deg) are more than 2 standard errors apart."""
