@@ -152,6 +152,8 @@ def test_a_repose_file_gives_the_set_up_in_si_units():
     ('lift_speed = "-1 cm/s"', "setup.lift_speed = -0.01 m/s is invalid: it must be > 0"),
     ('tube_diameter = "40 mm"', "setup.tube_diameter = 40 mm is invalid: it must be at least 4 particle diameters"),
     ('size_spread = 0.7', "size_spread"),
+    ('settle = "0 s"', "setup.settle = 0.0 s is invalid: it must be > 0"),
+    ('particle_diameter = "-1 mm"', "setup.particle_diameter = -0.001 m is invalid: it must be > 0"),
 ])
 def test_bad_repose_setups_name_the_field(setup, words):
     from millsim._validation import InputError
@@ -160,3 +162,21 @@ def test_bad_repose_setups_name_the_field(setup, words):
         spec, _ = load_calibration(REPOSE.format(setup=setup))
         spec.virtual_test().check()
     assert words in str(err.value)
+
+
+def test_a_repose_search_over_another_pair_is_refused():
+    from millsim._validation import InputError
+
+    text = REPOSE.format(setup="").replace('pair = ["ore", "ore"]\nlow', 'pair = ["ore", "steel"]\nlow')
+    text += '[materials.steel]\ndensity = "7800 kg/m3"\nyoungs_modulus = "100 MPa"\n'
+    text += '[[contacts]]\npair = ["ore", "steel"]\nrestitution = 0.6\nfriction = 0.5\n'
+    with pytest.raises(InputError, match="invalid for a repose test"):
+        load_calibration(text)
+
+
+def test_a_repose_fill_of_absurd_mass_is_refused_before_it_runs():
+    from millsim._validation import InputError
+
+    spec, materials = load_calibration(REPOSE.format(setup='fill_mass = "5 t"'))
+    with pytest.raises(InputError, match="setup.fill_mass = 5000 kg is .* particles"):
+        spec.virtual_test().run(materials)

@@ -22,6 +22,8 @@ from millsim.calibration.virtual_tests import VirtualTestResult
 SETTLED_SOLID_FRACTION = 0.6
 # the tube is frictionless (a material of its own, named apart from a case's)
 TUBE = "frictionless tube"
+# a repose fill above this many particles takes hours a run on a workstation: refused as a likely unit slip
+MAX_FILL_PARTICLES = 100_000
 
 
 def tube_mesh(radius_m, z_bottom_m, z_top_m, material, rotation=None, segments=64, name="tube"):
@@ -185,6 +187,10 @@ class ReposeTest:
         rng = np.random.default_rng(self.seed)
         density = materials.materials[self.particle_material][0]
         radii = particles_for_mass(self.fill_mass_kg, self.particle_diameter_m, self.size_spread, density, rng)
+        if len(radii) > MAX_FILL_PARTICLES:
+            raise InputError(f"setup.fill_mass = {self.fill_mass_kg:g} kg is {len(radii)} particles of "
+                             f"{self.particle_diameter_m * 1000:g} mm: more than {MAX_FILL_PARTICLES} (hours a run); "
+                             f"use less mass or larger particles")
         bulk = float(np.sum(4 / 3 * math.pi * radii**3)) / SETTLED_SOLID_FRACTION
         # the rough floor: fixed spheres on a square lattice, as far as the foot of a 20 deg heap and 3 d beyond
         foot = (3 * bulk / (math.pi * math.tan(math.radians(20.0)))) ** (1 / 3) + 3 * self.particle_diameter_m
@@ -209,7 +215,6 @@ class ReposeTest:
         sim.add_particles(points, radii, self.particle_material)
         _settle(sim, self.settle_s)
         sim.set_wall_angular_speed(tube, -self.lift_speed_m_per_s / self.LIFT_ARM_M)
-        free = ~sim.state.fixed
         lift_height = top + 2 * radii.max() - bottom
         sim.run(duration=lift_height / self.lift_speed_m_per_s)
         sim.set_wall_angular_speed(tube, 0.0)

@@ -180,4 +180,8 @@ def load_calibration(source):
             raise InputError(f"setup names material {name!r}, which is not among [materials]: "
                              f"{', '.join(materials.materials)}")
     materials.with_coefficient(spec.test.pair, "friction", 0.0)  # the sought pair must exist
+    if spec.test.kind == "repose" and set(spec.test.pair) != {test.particle_material}:
+        raise InputError(f"test.pair = {list(spec.test.pair)} is invalid for a repose test: it finds the friction of "
+                         f"the particles with each other, pair = [\"{test.particle_material}\", "
+                         f"\"{test.particle_material}\"]")
     return spec, materials
