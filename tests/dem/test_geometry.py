@@ -58,6 +58,21 @@ def test_half_stencil_finds_every_pair_once_in_dense_periodic_beds(length):
     assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin, length)
 
 
+@pytest.mark.parametrize("width", [0.01, 0.03, 0.045])
+def test_rows_of_one_two_and_three_cells_along_x_give_every_pair_once(width):
+    # the search visits the cells x - 1 .. x + 1 of a row as one range, clipped at both ends of the grid:
+    # beds 1, 2 and 3 cells wide along x (cell 15 mm) put every cell at an end
+    rng = np.random.default_rng(11)
+    n = 2000
+    rad = np.full(n, 0.005)
+    pos = rng.uniform(-0.1, 0.1, (n, 3))
+    pos[:, 0] = rng.uniform(0.0, width, n)
+    skin = 0.005
+    start, pj = build_pairs(pos, rad, skin)
+    assert start[-1] == len(listed_pairs(start, pj))
+    assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin)
+
+
 def test_periodic_search_finds_the_same_pairs_for_bodies_outside_the_box():
     # a charge placed below zlo or beyond zhi (as a user may hand it in) is searched as if wrapped
     rng = np.random.default_rng(8)

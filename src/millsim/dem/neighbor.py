@@ -153,32 +153,29 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
                         ccy = cy + oy
                         if ccy < 0 or ccy >= ny:
                             continue
-                        for ox in range(-1, 2):
-                            if half and oz == 0 and oy == 0 and ox < 0:
+                        # cells cx - 1 .. cx + 1 of a row follow each other in (z, y, x) order, and so do
+                        # their particles: one range instead of three cells
+                        own_row = half and oz == 0 and oy == 0
+                        x_lo = cx if own_row else max(cx - 1, 0)
+                        x_hi = min(cx + 1, nx - 1)
+                        c_row = (ccz * ny + ccy) * nx
+                        a = rank[i] + 1 if own_row else cell_start_all[base + c_row + x_lo]  # own cell: after i
+                        e = cell_start_all[base + c_row + x_hi + 1]
+                        for k in range(a, e):
+                            kk = cells_off[lj] + k
+                            if same and small_periodic and cell_particles_all[kk] <= i:
                                 continue
-                            ccx = cx + ox
-                            if ccx < 0 or ccx >= nx:
-                                continue
-                            c = (ccz * ny + ccy) * nx + ccx
-                            a = cell_start_all[base + c]
-                            e = cell_start_all[base + c + 1]
-                            if half and oz == 0 and oy == 0 and ox == 0:
-                                a = rank[i] + 1  # own cell: the partners after i
-                            for k in range(a, e):
-                                kk = cells_off[lj] + k
-                                if same and small_periodic and cell_particles_all[kk] <= i:
-                                    continue
-                                dx = cell_xyzr[kk, 0] - xi
-                                dy = cell_xyzr[kk, 1] - yi
-                                dz = cell_xyzr[kk, 2] - zi
-                                if periodic_z:
-                                    dz = nearest_image(dz, lz)
-                                cut = ri + cell_xyzr[kk, 3] + skin
-                                if dx * dx + dy * dy + dz * dz < cut * cut:
-                                    if w < w_end:
-                                        pair_j[w] = cell_particles_all[kk]
-                                    w += 1
-                                    out += 1
+                            dx = cell_xyzr[kk, 0] - xi
+                            dy = cell_xyzr[kk, 1] - yi
+                            dz = cell_xyzr[kk, 2] - zi
+                            if periodic_z:
+                                dz = nearest_image(dz, lz)
+                            cut = ri + cell_xyzr[kk, 3] + skin
+                            if dx * dx + dy * dy + dz * dz < cut * cut:
+                                if w < w_end:
+                                    pair_j[w] = cell_particles_all[kk]
+                                w += 1
+                                out += 1
             counts[i] = out
 
 
