@@ -2,6 +2,8 @@
 
     python benchmarks/drum_slice.py --case S                 # millsim only
     python benchmarks/drum_slice.py --case S --liggghts      # and LIGGGHTS 3.8 on the same case, same run
+    python benchmarks/drum_slice.py --case M --spin 0.5 --measure 0.2 --liggghts-same-schedule
+                                                             # LIGGGHTS on the same short schedule, 2 ranks
     python benchmarks/drum_slice.py --case S --scale 4       # 4x the slice length (4x the particles)
     python benchmarks/drum_slice.py --case S --scale 100 --settle 0.05 --spin 0.05 --measure 0.02
                                                              # scaling to 1M particles, short schedule
@@ -21,6 +23,7 @@ import argparse
 import json
 import math
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -194,6 +197,44 @@ def run_liggghts(case):
     return out
 
 
+def run_liggghts_schedule(case, settle, spin, measure):
+    """LIGGGHTS 3.8 on this run's own schedule, 2 ranks split along z: the shared deck (in.drum, gen.py) with
+    its settle and spin-up steps set from ``settle`` and ``spin``, then a timed window of ``measure`` s.
+
+    A quick side-by-side on a short schedule (run.sh's full one takes about an hour for case M); the
+    timing is LIGGGHTS' own "Loop time" of the window, as run.sh's.
+    """
+    bench = Path(__file__).resolve().parents[1].parent / "shared" / "bench" / "liggghts"
+    runs = Path(os.environ.get("LIGGGHTS_RUNS", "/tmp/liggghts-drum-slice")) / f"schedule_{case}"
+    runs.mkdir(parents=True, exist_ok=True)
+    for name in ("in.drum", "gen.py"):
+        (runs / name).write_text((bench / name).read_text())
+    subprocess.run([sys.executable, "gen.py", case], cwd=runs, check=True, stdout=subprocess.DEVNULL)
+    params = runs / f"params_{case}.in"
+    dt = float(re.search(r"variable dt\s+equal (\S+)", params.read_text()).group(1))
+    text = params.read_text()
+    for name, seconds in (("nsettle", settle), ("nspin", spin)):
+        text = re.sub(rf"variable {name}\s+equal \S+", f"variable {name} equal {int(round(seconds / dt))}", text)
+    params.write_text(text)
+    n_meas = int(round(measure / dt))
+    mpi = ["mpirun", "--allow-run-as-root", "--bind-to", "core", "-np", "2", "liggghts", "-in", "in.drum"]
+    out = {}
+    for stage in ("spin", "meas"):
+        tag = f"schedule_{stage}"
+        cmd = mpi + ["-log", f"log_{tag}.txt", "-var", "case", case, "-var", "model", "hertz", "-var", "stage", stage,
+                     "-var", "px", "1", "-var", "py", "1", "-var", "pz", "2", "-var", "rf", "epsd2", "-var", "tag", tag,
+                     "-var", "nmeasrun", str(n_meas)]
+        with open(runs / f"screen_{tag}.txt", "w") as screen:  # "-screen none" crashes LIGGGHTS' STL reader
+            subprocess.run(cmd, cwd=runs, check=True, stdout=screen, stderr=subprocess.STDOUT)
+    loops = re.findall(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms",
+                       (runs / "log_schedule_meas.txt").read_text())
+    wall, _, steps, atoms = loops[-1]
+    out["liggghts_2rank_112"] = dict(steps=int(steps), wall_s=float(wall), n_particles=int(atoms),
+                                     particle_steps_per_s=int(atoms) * int(steps) / float(wall),
+                                     schedule_s=dict(settle=settle, spin=spin, measure=measure))
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", choices=sorted(CASES), default="S")
@@ -202,6 +243,8 @@ def main(argv=None):
     ap.add_argument("--spin", type=float, default=2.0, help="spin-up before the timed window (s)")
     ap.add_argument("--settle", type=float, default=0.3, help="settling at rest (s)")
     ap.add_argument("--liggghts", action="store_true", help="also run LIGGGHTS 3.8 on the same case")
+    ap.add_argument("--liggghts-same-schedule", action="store_true",
+                    help="also run LIGGGHTS 3.8 on this run's --settle/--spin/--measure, 2 ranks along z only")
     ap.add_argument("--profile", type=float, default=0.0,
                     help="after the timed window, this many s more with per-kernel timers (ns per particle-step)")
     ap.add_argument("--wall-rolling", choices=["absolute", "relative"], default=OPTIONS["wall_rolling"],
@@ -224,6 +267,11 @@ def main(argv=None):
             print("LIGGGHTS decks exist for cases S and M at scale 1 only", file=sys.stderr)
         else:
             result["peer"] = run_liggghts(args.case)
+    if args.liggghts_same_schedule:
+        if args.case == "SAG" or args.scale != 1:
+            print("LIGGGHTS decks exist for cases S and M at scale 1 only", file=sys.stderr)
+        else:
+            result["peer_same_schedule"] = run_liggghts_schedule(args.case, args.settle, args.spin, args.measure)
     print(json.dumps(result))
 
 
