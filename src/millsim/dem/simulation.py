@@ -469,13 +469,14 @@ class Simulation:
         if first or self.n_rebuilds % self.sort_every == 0:
             self._sort_for_locality()
         new_index = self._pending_index
-        if new_index is None:
+        same_order = new_index is None
+        if same_order:
             new_index = np.arange(n, dtype=np.int64)
         self._pending_index = None
         # pairs: the new list takes the contacts of the old one, the pool is laid out again per chunk
         old = self._pairs
         start, pj = build_pairs(st.position, st.radius, self.skin, self.periodic_z is not None, zlo, zhi,
-                                self._expected_pairs(new_index))
+                                self._expected_pairs(new_index, same_order))
         src, flip = map_pairs(old.start, old.j, old.row, new_index, start, pj)
         chunks = _balanced_chunks(start, self.n_threads)
         # free rows for the pairs that may start touching within a step or two (a bed placed
@@ -511,12 +512,15 @@ class Simulation:
         if not in_run:
             self.rebuilds_by_cause["set_up_or_changed"] += 1
 
-    def _expected_pairs(self, new_index):
+    def _expected_pairs(self, new_index, same_order=False):
         """Each particle's pairs in the last list, in the new order (the mean for new particles): they
-        size the one-pass search. None before the first list."""
+        size the one-pass search. None before the first list. ``same_order``: ``new_index`` is the
+        identity (no particle moved in memory), as for most rebuilds."""
         old_counts = np.diff(self._pairs.start)
         if old_counts.size == 0 or self._pairs.j.size == 0 or old_counts.size != new_index.size:
             return None
+        if same_order:
+            return old_counts.astype(np.float64)
         expected = np.full(len(self.state), old_counts.mean())
         kept = new_index >= 0
         expected[new_index[kept]] = old_counts[kept]
