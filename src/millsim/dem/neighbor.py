@@ -32,8 +32,8 @@ def particle_levels(radius):
         return np.zeros(0, np.int64), np.zeros(1)
     r_max = r.max()
     if r_max < 1.999999 * r.min():
-        # every ratio r_max / r is below 2 by more than the 1e-12 below: one level (the common case of a
-        # ball charge, and half the cost of a rebuild's levels without the logarithms)
+        # every ratio r_max / r is below 2 by more than the 1e-12 below, so one level: a ball charge's
+        # rebuilds take no logarithm of every radius
         return np.zeros(r.size, np.int64), np.array([r_max])
     # level counted from the largest size down, then flipped so that level 0 holds the smallest
     from_top = np.floor(np.log(r_max / r) / math.log(LEVEL_RATIO) + 1e-12).astype(np.int64)
