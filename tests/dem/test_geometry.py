@@ -198,6 +198,54 @@ def test_a_sphere_on_the_second_of_two_meshes_feels_what_it_feels_on_that_mesh_a
     assert np.all(sim.wall_force[0] == 0.0)
 
 
+def test_mesh_grid_levels_halve_from_the_largest_radius_down_to_the_smallest():
+    from millsim.dem.registry import mesh_grid_reaches
+
+    assert mesh_grid_reaches(0.05, 0.004, (1.8, 1.8, 0.3)) == [0.00625, 0.0125, 0.025, 0.05]
+    assert mesh_grid_reaches(0.005, 0.005, (0.8, 0.8, 0.2)) == [0.005]  # one size: one grid, as before levels
+    assert mesh_grid_reaches(0.05, 0.025, (1.8, 1.8, 0.3)) == [0.025, 0.05]
+    # a level that would need more than MESH_LEVEL_MAX_CELLS cells is not made: 1 mm cells over 10 m
+    assert mesh_grid_reaches(0.05, 0.0005, (10.0, 10.0, 1.0))[0] > 0.0005
+
+
+def _spheres_on_a_lifter_liner(radii):
+    from millsim.geometry import lifter_liner_mesh
+
+    sim = make_sim(steel(e=0.5, mu=0.3, mur=0.05, youngs=1e8), "hertz", rolling="epsd2", periodic_z=(0.0, 0.2))
+    sim.add_wall(lifter_liner_mesh(0.8, 0.2, 12, 0.04, 0.04, "wall", angular_speed=0.5, n_z=4))
+    # each size, at its own lifter, pressed 0.1 mm into the shell midway to the next lifter and onto the
+    # lifter's top; the smaller ones also into the corner at the lifter's foot on its other side
+    pos, rad = [], []
+    for k, r in enumerate(radii):
+        lifter = 2 * np.pi * k / 12  # lifter k; neighbouring sizes 0.1 m apart along z
+        spots = [(lifter + np.pi / 12, 0.4 - r + 1e-4), (lifter, 0.36 - r + 1e-4)]
+        if r <= 0.02:
+            spots.append((lifter - (0.02 + r - 1e-4) / (0.4 - r), 0.4 - r + 1e-4))
+        for angle, rho in spots:
+            pos.append((rho * np.cos(angle), rho * np.sin(angle), 0.05 + 0.1 * (k % 2)))
+            rad.append(r)
+    sim.add_particles(pos, rad, "steel", velocities=np.full((len(pos), 3), 0.1))
+    sim.run(steps=5)
+    return sim
+
+
+def test_spheres_of_ten_sizes_feel_the_same_mesh_contacts_on_the_grid_levels_of_their_size(monkeypatch):
+    """Each sphere looks up the finest mesh grid that covers its radius: the contacts of one grid sized for
+    the largest, bit for bit."""
+    from millsim.dem import registry
+
+    radii = np.geomspace(0.004, 0.04, 10)
+    levels = _spheres_on_a_lifter_liner(radii)
+    assert levels.model.walls.grid_meta.shape[0] == 4  # 5, 10, 20 and 40 mm
+    monkeypatch.setattr(registry, "MESH_LEVEL_MAX_CELLS", 0)
+    single = _spheres_on_a_lifter_liner(radii)
+    assert single.model.walls.grid_meta.shape[0] == 1
+    assert levels.n_contacts() == single.n_contacts() >= 10
+    assert np.array_equal(levels.state.force, single.state.force)
+    assert np.array_equal(levels.state.torque, single.state.torque)
+    assert np.array_equal(levels.wall_torque, single.wall_torque)
+
+
 def test_convex_mesh_edge_is_one_contact():
     # a box corner edge: two faces at 90 degrees meeting along the x axis at y = z = 0
     verts = np.array([[-0.05, 0, 0], [0.05, 0, 0], [0.05, -0.05, 0], [-0.05, -0.05, 0],

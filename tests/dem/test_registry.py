@@ -88,7 +88,7 @@ def test_column_layouts_cover_their_rows_without_overlap():
                            layout.T_VERTEX_ACTIVE) for k in range(3)]
     assert sorted(tri) == list(range(layout.N_TRI))
     meta = [layout.M_LO + k for k in range(3)] + [layout.M_CELL] + [layout.M_DIMS + k for k in range(3)] + [
-        layout.M_OFFSET]
+        layout.M_OFFSET, layout.M_REACH, layout.M_LEVELS]
     assert sorted(meta) == list(range(layout.N_META))
     from millsim.dem.events import EVENT_COLUMNS
 

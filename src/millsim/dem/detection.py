@@ -28,8 +28,10 @@ from millsim.dem.layout import (
     K_SIN,
     M_CELL,
     M_DIMS,
+    M_LEVELS,
     M_LO,
     M_OFFSET,
+    M_REACH,
     T_A,
     T_B,
     T_C,
@@ -189,7 +191,8 @@ def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, gr
                      cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
     """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.
 
-    The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis).
+    The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis) and looked up
+    in the finest of the mesh's grids (rows ``mesh``, ``mesh`` + 1, ...) whose reach covers its radius.
     Triangle rows (18 floats): vertices a, b, c, unit normal, then flags of which edges (ab, bc, ca)
     and vertices can be contacted at all (convex or open ones: walls.mesh_feature_activity).
     Candidates are sorted face first, then edge, then vertex; an edge or vertex contact is dropped
@@ -205,7 +208,12 @@ def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, gr
     bx += ox
     by += oy
     bz += oz
-    # grid meta: lo(3), h, n(3)
+    # the finest size level of the mesh's grids that serves a sphere this large (rows finest first)
+    level = 0
+    n_levels = int(meta[mesh, M_LEVELS])
+    while level < n_levels - 1 and ri > meta[mesh + level, M_REACH]:
+        level += 1
+    mesh = mesh + level
     gx = int(math.floor((bx - meta[mesh, M_LO]) / meta[mesh, M_CELL]))
     gy = int(math.floor((by - meta[mesh, M_LO + 1]) / meta[mesh, M_CELL]))
     gz = int(math.floor((bz - meta[mesh, M_LO + 2]) / meta[mesh, M_CELL]))
@@ -357,6 +365,7 @@ def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, 
     bx += ox
     by += oy
     bz += oz
+    mesh = mesh + int(meta[mesh, M_LEVELS]) - 1  # the coarsest level: its cells list every triangle too
     h = meta[mesh, M_CELL]
     lx, ly, lz = meta[mesh, M_LO], meta[mesh, M_LO + 1], meta[mesh, M_LO + 2]
     nxg, nyg, nzg = int(meta[mesh, M_DIMS]), int(meta[mesh, M_DIMS + 1]), int(meta[mesh, M_DIMS + 2])

@@ -70,12 +70,14 @@ K_COS = 8  # its cosine and sine, set once per step
 K_SIN = 9
 N_KIN = 10
 
-# --- a mesh's cell grid, one row per mesh (N_META floats)
+# --- a mesh's cell grids, one row per size level of a mesh (N_META floats), its finest level first
 M_LO = 0  # 3: lower corner (m, body frame)
 M_CELL = 3  # cell size (m)
 M_DIMS = 4  # 3: cells along x, y, z
-M_OFFSET = 7  # where the mesh's cells start in the concatenated cell-start array
-N_META = 8
+M_OFFSET = 7  # where the level's cells start in the concatenated cell-start array
+M_REACH = 8  # the largest sphere radius the level serves (its cells list the triangles within 1.01 of it, m)
+M_LEVELS = 9  # the mesh's number of levels (the same in each of its rows)
+N_META = 10
 
 # --- triangle rows (N_TRI floats, body frame)
 T_A = 0  # 3: vertices a, b, c

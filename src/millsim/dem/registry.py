@@ -17,7 +17,8 @@ from typing import Callable
 import numpy as np
 
 from millsim.dem import contact_laws as laws
-from millsim.dem.layout import G_AXIS, G_MESH, G_NORMAL, G_ORIGIN, G_POINT, G_RADIUS, N_GEOM, T_EDGE_ACTIVE
+from millsim.dem.layout import G_AXIS, G_MESH, G_NORMAL, G_ORIGIN, G_POINT, G_RADIUS, M_LEVELS, M_REACH, N_GEOM, \
+    T_EDGE_ACTIVE
 from millsim.dem.walls import Cylinder, Plane, TriangleMesh, build_triangle_grid, mesh_feature_activity, \
     mesh_radial_extent, mesh_with_periodic_images
 
@@ -125,30 +126,59 @@ class PackedWall:
     kinematics: np.ndarray  # (N_KIN,)
     radial_extent: tuple = (0.0, 0.0)  # a mesh's nearest and farthest distance from its axis (near-wall test), m
     triangles: np.ndarray | None = None  # a mesh's (T, N_TRI) rows
-    grid: tuple | None = None  # a mesh's (meta row, cell starts, cell triangles)
+    grid: list | None = None  # a mesh's (meta row, cell starts, cell triangles) per size level, finest first
 
 
-def pack_plane(wall: Plane, periodic_z, r_max):
+def pack_plane(wall: Plane, periodic_z, r_max, r_min=None):
     g = np.zeros(N_GEOM)
     g[G_POINT:G_POINT + 3], g[G_NORMAL:G_NORMAL + 3] = wall.point, wall.normal
     return PackedWall(g, wall.rotation.as_row())
 
 
-def pack_cylinder(wall: Cylinder, periodic_z, r_max):
+def pack_cylinder(wall: Cylinder, periodic_z, r_max, r_min=None):
     g = np.zeros(N_GEOM)
     g[G_ORIGIN:G_ORIGIN + 3], g[G_AXIS:G_AXIS + 3], g[G_RADIUS] = wall.origin, wall.axis, wall.radius
     return PackedWall(g, wall.rotation.as_row())
 
 
-def pack_mesh(wall: TriangleMesh, periodic_z, r_max):
+MESH_LEVEL_MAX_CELLS = 4_000_000  # a finer size level of a mesh grid is made only while its grid stays this small
+
+
+def mesh_grid_reaches(r_max, r_min, extent):
+    """The sphere radii the size levels of a mesh grid serve, finest first: r_max, r_max / 2, ... down to the
+    last that is still >= ``r_min``, a finer level only while its grid (cells of 2 r over the mesh's
+    ``extent`` plus the reach) has at most MESH_LEVEL_MAX_CELLS cells.
+
+    One grid sized for the largest body makes a small one test every triangle within the large one's reach
+    of its cell (a SAG charge's 8 mm rocks against cells of 100 mm balls); each sphere instead uses the
+    finest level whose radius covers its own (millsim.dem.detection.mesh_candidates).
+    """
+    reaches = [float(r_max)]
+    r_min = float(r_max) if r_min is None else float(r_min)
+    while reaches[-1] / 2.0 >= r_min:
+        r = reaches[-1] / 2.0
+        if np.prod(np.ceil((np.asarray(extent) + 2.02 * r) / (2.0 * r))) > MESH_LEVEL_MAX_CELLS:
+            break
+        reaches.append(r)
+    return reaches[::-1]
+
+
+def pack_mesh(wall: TriangleMesh, periodic_z, r_max, r_min=None):
     """Triangles in the body frame (with periodic images near the seam), their contactable edges and vertices,
-    and a cell grid sized for the largest body ``r_max``; G_MESH is filled in by the caller."""
+    and cell grids for the body sizes from ``r_min`` to ``r_max`` (:func:`mesh_grid_reaches`; finest first);
+    G_MESH is filled in by the caller."""
     tri = wall.triangles()
     if periodic_z is not None:
         tri = mesh_with_periodic_images(tri, *periodic_z, margin=2.0 * r_max)
     tri = np.hstack([tri, mesh_feature_activity(tri)])
     assert tri.shape[1] == T_EDGE_ACTIVE + 6
-    grid = build_triangle_grid(tri, reach=1.01 * r_max, cell_size=max(2.0 * r_max, 1e-6))
+    verts = tri[:, :9].reshape(-1, 3)
+    reaches = mesh_grid_reaches(r_max, r_min, verts.max(axis=0) - verts.min(axis=0))
+    grid = []
+    for r in reaches:
+        meta, start, cells = build_triangle_grid(tri, reach=1.01 * r, cell_size=max(2.0 * r, 1e-6))
+        meta[M_REACH], meta[M_LEVELS] = r, len(reaches)
+        grid.append((meta, start, cells))
     k = wall.rotation.as_row()
     g = np.zeros(N_GEOM)
     g[G_MESH] = -1
@@ -160,7 +190,7 @@ class WallType:
     name: str
     code: int
     cls: type
-    pack: Callable  # (wall, periodic_z, r_max) -> PackedWall
+    pack: Callable  # (wall, periodic_z, r_max, r_min) -> PackedWall
 
 
 WALL_PLANE = 0

@@ -422,23 +422,25 @@ class Simulation:
         grid_offset = 0
         grid_entries = 0
         r_max = float(self.state.radius.max())
+        # the mesh grids' finest level serves the smallest body, expected ones (fragments) included
+        r_min = min([float(self.state.radius.min())] + [r for r, _ in self.expected_bodies])
         self._walls_r_max = r_max  # the largest body the mesh grids and periodic images were built for
         for w in self.walls:
             kind = wall_type_of(w)
-            packed = kind.pack(w, self.periodic_z, r_max)
+            packed = kind.pack(w, self.periodic_z, r_max, r_min)
             if packed.triangles is not None:
-                meta, start, tris = packed.grid
-                meta[M_OFFSET] = grid_offset
-                packed.geom[G_MESH] = len(mesh_meta)
-                mesh_meta.append(meta)
+                packed.geom[G_MESH] = len(mesh_meta)  # the mesh's first (finest) grid row
+                for meta, start, tris in packed.grid:
+                    meta[M_OFFSET] = grid_offset
+                    mesh_meta.append(meta)
+                    # each grid's cell starts index the concatenated cell lists, in which its own come after
+                    # those of the grids before it
+                    grid_starts.append(start + grid_entries)
+                    grid_tris.append(tris + tri_offset)
+                    grid_offset += start.size
+                    grid_entries += tris.size
                 mesh_tris.append(packed.triangles)
-                # each mesh's cell starts index the concatenated cell lists, in which its own come after
-                # those of the meshes before it
-                grid_starts.append(start + grid_entries)
-                grid_tris.append(tris + tri_offset)
                 tri_offset += len(packed.triangles)
-                grid_offset += start.size
-                grid_entries += tris.size
             types.append(kind.code)
             geom.append(packed.geom)
             rho.append(packed.radial_extent)

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from millsim._validation import InputError
+from millsim.dem.layout import M_CELL, M_DIMS, M_LEVELS, M_LO, M_REACH, N_META
 
 
 def _unit(name, v):
@@ -167,7 +168,7 @@ def mesh_with_periodic_images(tri, zlo, zhi, margin):
 def build_triangle_grid(tri, reach, cell_size):
     """Static cell grid of a mesh in its body frame: each cell lists the triangles within ``reach`` of it.
 
-    Returns (meta row: lo(3), h, nx, ny, nz, 0; cell_start; cell_triangles).
+    Returns (meta row: millsim.dem.layout.M_*, offset 0; cell_start; cell_triangles).
     """
     verts = tri[:, :9].reshape(-1, 3, 3)
     lo = verts.min(axis=(0, 1)) - reach
@@ -200,7 +201,9 @@ def build_triangle_grid(tri, reach, cell_size):
     counts = np.bincount(cells, minlength=n_cells)
     start = np.zeros(n_cells + 1, np.int64)
     np.cumsum(counts, out=start[1:])
-    meta = np.array([*lo, h, *dims, 0.0])
+    meta = np.zeros(N_META)
+    meta[M_LO:M_LO + 3], meta[M_CELL], meta[M_DIMS:M_DIMS + 3] = lo, h, dims
+    meta[M_REACH], meta[M_LEVELS] = reach, 1  # the caller sets what a level serves
     return meta, start, owners[order]
 
 
