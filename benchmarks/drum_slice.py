@@ -25,6 +25,7 @@ import math
 import os
 import re
 import resource
+import shutil
 import subprocess
 import sys
 import time
@@ -177,11 +178,21 @@ def profile_window(sim, duration):
     return {k: round(v, 2) for k, v in table.items()}
 
 
+LIGGGHTS_DECK = Path(__file__).resolve().parents[1].parent / "shared" / "bench" / "liggghts"
+
+
+def liggghts_missing():
+    """What running the LIGGGHTS deck needs and this machine lacks (empty when nothing)."""
+    missing = [p for p in ("mpirun", "liggghts") if shutil.which(p) is None]
+    if not (LIGGGHTS_DECK / "in.drum").exists():
+        missing.append(f"the shared deck {LIGGGHTS_DECK}")
+    return missing
+
+
 def run_liggghts(case):
     """Run ../shared/bench/liggghts/run.sh CASE and read its timings and power (analyze.py)."""
-    bench = Path(__file__).resolve().parents[1].parent / "shared" / "bench" / "liggghts"
     runs = Path(os.environ.get("LIGGGHTS_RUNS", "/tmp/liggghts-drum-slice"))
-    subprocess.run(["bash", str(bench / "run.sh"), case], check=True, stdout=subprocess.DEVNULL,
+    subprocess.run(["bash", str(LIGGGHTS_DECK / "run.sh"), case], check=True, stdout=subprocess.DEVNULL,
                    env={**os.environ, "LIGGGHTS_RUNS": str(runs)})
     out = {}
     rows = [line.split("\t") for line in (runs / "timings.tsv").read_text().splitlines()[1:]]
@@ -204,11 +215,10 @@ def run_liggghts_schedule(case, settle, spin, measure):
     A quick side-by-side on a short schedule (run.sh's full one takes about an hour for case M); the
     timing is LIGGGHTS' own "Loop time" of the window, as run.sh's.
     """
-    bench = Path(__file__).resolve().parents[1].parent / "shared" / "bench" / "liggghts"
     runs = Path(os.environ.get("LIGGGHTS_RUNS", "/tmp/liggghts-drum-slice")) / f"schedule_{case}"
     runs.mkdir(parents=True, exist_ok=True)
     for name in ("in.drum", "gen.py"):
-        (runs / name).write_text((bench / name).read_text())
+        (runs / name).write_text((LIGGGHTS_DECK / name).read_text())
     subprocess.run([sys.executable, "gen.py", case], cwd=runs, check=True, stdout=subprocess.DEVNULL)
     params = runs / f"params_{case}.in"
     dt = float(re.search(r"variable dt\s+equal (\S+)", params.read_text()).group(1))
@@ -217,6 +227,8 @@ def run_liggghts_schedule(case, settle, spin, measure):
         text = re.sub(rf"variable {name}\s+equal \S+", f"variable {name} equal {int(round(seconds / dt))}", text)
     params.write_text(text)
     n_meas = int(round(measure / dt))
+    if n_meas < 1:
+        return dict(error=f"--measure {measure!r} is shorter than one LIGGGHTS step ({dt:.3g} s): not run")
     mpi = ["mpirun", "--allow-run-as-root", "--bind-to", "core", "-np", "2", "liggghts", "-in", "in.drum"]
     out = {}
     for stage in ("spin", "meas"):
@@ -225,7 +237,9 @@ def run_liggghts_schedule(case, settle, spin, measure):
                      "-var", "px", "1", "-var", "py", "1", "-var", "pz", "2", "-var", "rf", "epsd2", "-var", "tag", tag,
                      "-var", "nmeasrun", str(n_meas)]
         with open(runs / f"screen_{tag}.txt", "w") as screen:  # "-screen none" crashes LIGGGHTS' STL reader
-            subprocess.run(cmd, cwd=runs, check=True, stdout=screen, stderr=subprocess.STDOUT)
+            done = subprocess.run(cmd, cwd=runs, stdout=screen, stderr=subprocess.STDOUT)
+        if done.returncode != 0:  # millsim's result is still printed, with this in its place
+            return dict(error=f"LIGGGHTS stage {stage} exited with {done.returncode}: see {screen.name}")
     loops = re.findall(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms",
                        (runs / "log_schedule_meas.txt").read_text())
     wall, _, steps, atoms = loops[-1]
@@ -259,6 +273,9 @@ def main(argv=None):
         value = getattr(args, name)
         if not (math.isfinite(value) and value >= (0.0 if name in ("settle", "profile") else 1e-9)):
             ap.error(f"--{name} {value!r} is invalid: it must be {'>= 0' if name in ('settle', 'profile') else '> 0'} s")
+    if (args.liggghts or args.liggghts_same_schedule) and liggghts_missing():
+        # checked before millsim's minutes, not after them
+        ap.error(f"LIGGGHTS runs need {', '.join(liggghts_missing())} (apt-get install -y liggghts)")
     OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap, z_jitter=args.z_jitter)
     result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure,
                          profile=args.profile)

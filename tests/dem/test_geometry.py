@@ -31,6 +31,13 @@ def listed_pairs(start, pj):
     return out
 
 
+def assert_every_pair_listed_once(pos, rad, skin, lz=None):
+    """build_pairs against brute force: no pair twice, none missing, none extra (``lz``: periodic along z)."""
+    start, pj = build_pairs(pos, rad, skin, lz is not None, 0.0, lz or 0.0)
+    assert start[-1] == len(listed_pairs(start, pj))  # no duplicates
+    assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin, lz)
+
+
 @pytest.mark.parametrize("periodic", [False, True])
 def test_multilevel_grid_finds_every_pair_once_for_30_to_1_sizes(periodic):
     rng = np.random.default_rng(0)
@@ -38,10 +45,7 @@ def test_multilevel_grid_finds_every_pair_once_for_30_to_1_sizes(periodic):
     rad = np.exp(rng.uniform(np.log(0.0025), np.log(0.075), n))  # 5 mm rocks to 150 mm balls
     pos = rng.uniform(-0.4, 0.4, (n, 3))
     pos[:, 2] = rng.uniform(0.0, 0.5, n)
-    skin = 0.001
-    start, pj = build_pairs(pos, rad, skin, periodic, 0.0, 0.5)
-    assert start[-1] == len(listed_pairs(start, pj))  # no duplicates
-    assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin, 0.5 if periodic else None)
+    assert_every_pair_listed_once(pos, rad, 0.001, 0.5 if periodic else None)
 
 
 @pytest.mark.parametrize("length", [0.012, 0.03, 0.045, 0.2])
@@ -52,10 +56,7 @@ def test_half_stencil_finds_every_pair_once_in_dense_periodic_beds(length):
     rad = np.full(n, 0.005)
     pos = rng.uniform(-0.1, 0.1, (n, 3))
     pos[:, 2] = rng.uniform(0.0, length, n)
-    skin = 0.0025
-    start, pj = build_pairs(pos, rad, skin, True, 0.0, length)
-    assert start[-1] == len(listed_pairs(start, pj))
-    assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin, length)
+    assert_every_pair_listed_once(pos, rad, 0.0025, length)
 
 
 @pytest.mark.parametrize("width", [0.01, 0.03, 0.045])
@@ -67,10 +68,7 @@ def test_rows_of_one_two_and_three_cells_along_x_give_every_pair_once(width):
     rad = np.full(n, 0.005)
     pos = rng.uniform(-0.1, 0.1, (n, 3))
     pos[:, 0] = rng.uniform(0.0, width, n)
-    skin = 0.005
-    start, pj = build_pairs(pos, rad, skin)
-    assert start[-1] == len(listed_pairs(start, pj))
-    assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin)
+    assert_every_pair_listed_once(pos, rad, 0.005)
 
 
 def test_periodic_search_finds_the_same_pairs_for_bodies_outside_the_box():

@@ -75,7 +75,7 @@ M_LO = 0  # 3: lower corner (m, body frame)
 M_CELL = 3  # cell size (m)
 M_DIMS = 4  # 3: cells along x, y, z
 M_OFFSET = 7  # where the level's cells start in the concatenated cell-start array
-M_REACH = 8  # the largest sphere radius the level serves (its cells list the triangles within 1.01 times it), m
+M_REACH = 8  # its cells list the triangles within this distance: the largest sphere radius the level serves, m
 M_LEVELS = 9  # the mesh's number of levels (the same in each of its rows)
 N_META = 10
 

@@ -17,8 +17,7 @@ from typing import Callable
 import numpy as np
 
 from millsim.dem import contact_laws as laws
-from millsim.dem.layout import G_AXIS, G_MESH, G_NORMAL, G_ORIGIN, G_POINT, G_RADIUS, M_LEVELS, M_REACH, N_GEOM, \
-    T_EDGE_ACTIVE
+from millsim.dem.layout import G_AXIS, G_MESH, G_NORMAL, G_ORIGIN, G_POINT, G_RADIUS, M_LEVELS, N_GEOM, T_EDGE_ACTIVE
 from millsim.dem.walls import Cylinder, Plane, TriangleMesh, build_triangle_grid, mesh_feature_activity, \
     mesh_radial_extent, mesh_with_periodic_images
 
@@ -177,7 +176,7 @@ def pack_mesh(wall: TriangleMesh, periodic_z, r_max, r_min=None):
     grid = []
     for r in reaches:
         meta, start, cells = build_triangle_grid(tri, reach=1.01 * r, cell_size=max(2.0 * r, 1e-6))
-        meta[M_REACH], meta[M_LEVELS] = r, len(reaches)
+        meta[M_LEVELS] = len(reaches)
         grid.append((meta, start, cells))
     k = wall.rotation.as_row()
     g = np.zeros(N_GEOM)

@@ -203,7 +203,7 @@ def build_triangle_grid(tri, reach, cell_size):
     np.cumsum(counts, out=start[1:])
     meta = np.zeros(N_META)
     meta[M_LO:M_LO + 3], meta[M_CELL], meta[M_DIMS:M_DIMS + 3] = lo, h, dims
-    meta[M_REACH], meta[M_LEVELS] = reach, 1  # the caller sets what a level serves
+    meta[M_REACH], meta[M_LEVELS] = reach, 1  # one level, serving spheres up to the reach
     return meta, start, owners[order]
 
 
