@@ -1,6 +1,7 @@
 """The angle-of-repose test (seed 001 section 2.3.3): the heap's flank read off a cone of known angle, a heap at
 rest at its angle, and (validate) the angle of repose rising with friction and with rolling resistance."""
 
+import functools
 import math
 
 import numpy as np
@@ -44,6 +45,13 @@ REPOSE = dict(particle_diameter_m=0.008, particle_material="ore", fill_mass_kg=0
               lift_speed_m_per_s=0.1, settle_s=0.3, max_rest_s=1.0)
 
 
+@functools.lru_cache(maxsize=None)
+def _heap(friction, rolling):
+    """The repose heap of REPOSE at one friction (particle-particle and particle-floor) and rolling resistance; run
+    once per session (the run is deterministic) and shared by the tests that use it."""
+    return ReposeTest(**REPOSE).run(_materials(friction, friction, rolling=rolling))
+
+
 def _apart(a, b):
     """How many standard errors (of the sectors' means) the angles of two heaps are apart."""
     sa, sb = a.traces["sector_angles_deg"], b.traces["sector_angles_deg"]
@@ -53,7 +61,7 @@ def _apart(a, b):
 def test_a_heap_of_spheres_with_rolling_resistance_comes_to_rest_at_its_angle():
     """Friction 0.8, EPSD2 0.3 (the run of the friction test below, alone): 22.2 deg measured, sectors 16.5-25.4;
     within 4.5 deg (about 4 standard errors of the sectors' mean), and at rest."""
-    result = ReposeTest(**REPOSE).run(_materials(0.8, 0.8, rolling=0.3))
+    result = _heap(0.8, 0.3)
     assert result.value == pytest.approx(22.2, abs=4.5)
     assert result.traces["rest_speed_m_per_s"] < REPOSE.get("rest_speed_m_per_s", 0.005)
     assert result.traces["floor_particles"] > 0 and result.traces["particles"] == 410
@@ -63,7 +71,7 @@ def test_a_heap_of_spheres_with_rolling_resistance_comes_to_rest_at_its_angle():
 def test_the_angle_of_repose_rises_with_friction():
     """410 spheres of 8 mm with EPSD2 rolling resistance 0.3, lifted from a 50 mm tube at 0.1 m/s: friction 0.2
     and 0.8 (16.6 and 22.2 deg, sectors 12-21 and 16-25 deg) are more than 2 standard errors apart."""
-    low, high = (ReposeTest(**REPOSE).run(_materials(mu, mu, rolling=0.3)) for mu in (0.2, 0.8))
+    low, high = _heap(0.2, 0.3), _heap(0.8, 0.3)
     assert 10.0 < low.value < high.value < 35.0
     assert _apart(low, high) > 2.0
 
@@ -71,7 +79,7 @@ def test_the_angle_of_repose_rises_with_friction():
 @pytest.mark.validate
 def test_the_angle_of_repose_rises_with_rolling_resistance():
     """Friction 0.8: no rolling resistance against EPSD2 0.3 (14.2 against 22.2 deg)."""
-    rolling, locked = (ReposeTest(**REPOSE).run(_materials(0.8, 0.8, rolling=mr)) for mr in (0.0, 0.3))
+    rolling, locked = _heap(0.8, 0.0), _heap(0.8, 0.3)
     assert _apart(rolling, locked) > 2.0
 
 

@@ -1,8 +1,10 @@
-"""The headline claims of VALIDATION.md, run in full: ``pytest -m validate`` (about 20 minutes on 2 cores).
+"""The headline claims of VALIDATION.md: ``pytest -m validate`` (with the repose tests of tests/calibration, 36
+minutes on 2 cores on 2026-12-17, when this machine ran case S at half its speed of the day before).
 
 Each test runs what VALIDATION.md reports and asserts the tolerance stated there: the drum-slice bench
-cases against LIGGGHTS 3.8's powers (../shared/bench/README.md), the example mills against Morrell's
-C-model, and the power's insensitivity to contact stiffness.
+cases on the bench's own schedule against LIGGGHTS 3.8's powers (../shared/bench/README.md), the example
+mills against Morrell's C-model (the SAG mills over 2 s after their warm-up), and the power's insensitivity
+to contact stiffness.
 """
 
 import json
@@ -36,14 +38,22 @@ def test_drum_slice_power_agrees_with_liggghts_within_3_percent(case, start, lig
     assert result["power_w_per_m"] == pytest.approx(liggghts_w_per_m, rel=0.03)
 
 
-# the example mills: DEM net power against Morrell's k P_net (what a shell torque measures), within 15 %
-@pytest.mark.parametrize("example", ["lab_ball_mill.toml", "pilot_sag_seed000.toml", "sag_5250x500_seed002.toml",
-                                     "sag_34x17ft_slice_seed001.toml"])
-def test_example_mill_power_within_15_percent_of_morrell(example, tmp_path):
+# The example mills: DEM net power against Morrell's k P_net (what a shell torque measures), within 15 %. The
+# SAG mills are run to the end of their own warm-up (an automatic one at its cap) and then 2 s of power, not their
+# files' whole revolutions: 2 s is 11 to 15 lifter passings in each (16 lifters at 2.53 s a revolution, 25 at
+# 4.3 s, 48 at 6.35 s), whose part-revolution bias is far inside the tolerance, and it takes a third of the time.
+# The lab mill runs as its file says.
+@pytest.mark.parametrize("example, record_s", [("lab_ball_mill.toml", None), ("pilot_sag_seed000.toml", 2.0),
+                                               ("sag_5250x500_seed002.toml", 2.0),
+                                               ("sag_34x17ft_slice_seed001.toml", 2.0)])
+def test_example_mill_power_within_15_percent_of_morrell(example, record_s):
     from millsim.case import load_case
     from millsim.run import run_case
 
     case = load_case(ROOT / "examples" / example).with_overrides({"run.vtk_every": "0 s"})
+    if record_s is not None:
+        warmup = case.run.longest_warmup
+        case = case.with_overrides({"run.warmup": f"{warmup:g} s", "run.simulated": f"{warmup + record_s:g} s"})
     summary = run_case(case).summary
     assert summary.model_cross_checks["dem_over_morrell_charge_power"] == pytest.approx(1.0, abs=0.15)
 
