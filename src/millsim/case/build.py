@@ -194,7 +194,7 @@ class LinerClearance:
 def attach_breakage(model: MillModel):
     """Breakage inside the DEM for the case's [breakage] section (None without one), attached to the simulation."""
     from millsim.bodies import BALL, ROCK
-    from millsim.breakage.in_dem import BreakageSettings, DemBreakage, OreBreakage
+    from millsim.breakage.in_dem import BreakageSettings, DemBreakage, MaterialBreakage
 
     b = model.case.breakage
     if b is None:
@@ -203,7 +203,7 @@ def attach_breakage(model: MillModel):
     ores = {}
     for material, name in b.ores.items():
         try:
-            ores[material] = OreBreakage.from_library(material, name, elastic_threshold=b.elastic_threshold,
+            ores[material] = MaterialBreakage.from_library(material, name, elastic_threshold=b.elastic_threshold,
                                                       abrasion_rate=b.abrasion_rate)
         except InputError as err:
             raise InputError(f"breakage.ores.{material}: {err}") from None

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from millsim.breakage import FractureEnergyDistribution
-from millsim.breakage.in_dem import BreakageSettings, DemBreakage, OreBreakage
+from millsim.breakage.in_dem import BreakageSettings, DemBreakage, MaterialBreakage
 from millsim.dem import ContactModel, Materials, Plane, Simulation
 from millsim.dem.layout import EV_E_LOADING, EV_E_NORMAL, EV_E_TANGENTIAL, EV_I, EV_J, N_EV
 
@@ -25,7 +25,7 @@ def one_rock_and_a_ball(damage_model="tavares", split="stiffness", rock_youngs=1
     sim.add_particles([[0.0, 0.1, 0.0]], 0.02, "ore", particle_type=ROCK)
     sim.add_particles([[0.2, 0.1, 0.0]], 0.02, "steel", particle_type=BALL)
     sim.add_wall(Plane((0, 0, 0), (0, 1, 0), "liner"))
-    ore = OreBreakage("ore", WEAK_ORE, gamma=3.0, a_max=60.4, b_prime=0.051,
+    ore = MaterialBreakage("ore", WEAK_ORE, gamma=3.0, a_max=60.4, b_prime=0.051,
                       elastic_threshold=settings.pop("elastic_threshold", 0.0),
                       abrasion_rate=settings.pop("abrasion_rate", 0.0))
     s = BreakageSettings({"ore": ore}, min_fragment_size_m=settings.pop("min_fragment_size_m", 0.01),
@@ -65,7 +65,7 @@ def small_drum_with_breakage(e_inf=2.0, abrasion_rate=1e-4, damage_model="tavare
     wall = sim.add_wall(Cylinder(radius, "liner"))
     bk = None
     if breakage:
-        ore = OreBreakage("ore", FractureEnergyDistribution(e_inf, 4.3, 1.28, 0.46), 3.0, 60.4, 0.051,
+        ore = MaterialBreakage("ore", FractureEnergyDistribution(e_inf, 4.3, 1.28, 0.46), 3.0, 60.4, 0.051,
                           abrasion_rate=abrasion_rate, elastic_threshold=0.5 if damage_model == "incremental" else 0)
         s = BreakageSettings({"ore": ore}, min_fragment_size_m=min_fragment_size_m or float(d_rock.min()),
                              damage_model=damage_model,

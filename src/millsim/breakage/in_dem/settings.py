@@ -14,7 +14,7 @@ DAMAGE_MODELS = ("tavares", "incremental")
 
 
 @dataclass(frozen=True)
-class OreBreakage:
+class MaterialBreakage:
     """The breakage characteristics of one breakable material: the Tavares fracture-energy distribution, the
     damage constant gamma, A and b' of t10, the elastic threshold E_0 of incremental damage (J/kg) and the
     abrasion rate k_a (kg of surface worn off per J of shear energy the rock takes)."""
@@ -55,7 +55,7 @@ class OreBreakage:
 class BreakageSettings:
     """Breakage inside the DEM (:class:`~millsim.breakage.in_dem.DemBreakage`).
 
-    ores: one :class:`OreBreakage` per breakable material.
+    ores: one :class:`MaterialBreakage` per breakable material.
     min_fragment_size_m: fragments (and worn rocks) below this diameter leave the DEM for the fines account.
     energy_measure: which energy of a collision stresses the bodies: ``loading``, the work done on the contact up
         to its largest overlap (the energy the bodies hold when most deformed, what a drop-weight test's impact
