@@ -134,6 +134,14 @@ def test_spin_up_is_a_quarter_revolution_unless_given_and_never_outlasts_the_war
         load_case(default_case_text().replace('settle = "0.4 s"', 'settle = "0.4 s"\nspin_up = "-1 s"'))
 
 
+def test_a_record_too_short_for_five_power_samples_is_refused():
+    short = default_case_text().replace('warmup = "auto"', 'warmup = "1 s"')
+    assert load_case(short.replace('simulated = "4.6 s"', 'simulated = "1.1 s"')).run.simulated == pytest.approx(1.1)
+    with pytest.raises(InputError, match=r"run.simulated = 1.07 s leaves 0.07 s after the warm-up \(1 s\): at least "
+                                         r"5 x run.power_every = 0.1 s"):
+        load_case(short.replace('simulated = "4.6 s"', 'simulated = "1.07 s"'))
+
+
 def test_characteristic_velocity_reaches_the_engine_and_sets_the_linear_stiffness():
     """LIGGGHTS' hooke stiffness grows as V^(2/5): 10 m/s instead of 1 m/s stiffens the contact 10^0.4 = 2.51 times
     and shortens the recommended time step by its square root, 1.585."""

@@ -336,6 +336,12 @@ class Run(_Section):
             self._require("run", nonnegative=("warmup",))
             if not self.simulated > self.warmup:
                 raise ValueError(f"run.simulated = {self.simulated:g} s must exceed run.warmup = {self.warmup:g} s")
+        # the mean power and its standard error take five batches of samples after the warm-up
+        record = self.simulated - self.longest_warmup
+        if record < 5 * self.power_every * (1 - 1e-9):
+            raise ValueError(f"run.simulated = {self.simulated:g} s leaves {record:g} s after the "
+                             f"{'longest ' if self.warmup == 'auto' else ''}warm-up ({self.longest_warmup:g} s): at "
+                             f"least 5 x run.power_every = {5 * self.power_every:g} s is needed for the mean power")
         return self
 
 
