@@ -1,5 +1,5 @@
 """The headline claims of VALIDATION.md: ``pytest -m validate`` (with the repose tests of tests/calibration, 36
-minutes on 2 cores on 2026-12-17, when this machine ran case S at half its speed of the day before).
+minutes on 2 cores on the evening of 2026-12-17, when this machine ran case S at half its afternoon speed).
 
 Each test runs what VALIDATION.md reports and asserts the tolerance stated there: the drum-slice bench
 cases on the bench's own schedule against LIGGGHTS 3.8's powers (../shared/bench/README.md), the example
@@ -41,8 +41,8 @@ def test_drum_slice_power_agrees_with_liggghts_within_3_percent(case, start, lig
 # The example mills: DEM net power against Morrell's k P_net (what a shell torque measures), within 15 %. The
 # SAG mills are run to the end of their own warm-up (an automatic one at its cap) and then 2 s of power, not their
 # files' whole revolutions: 2 s is 11 to 15 lifter passings in each (16 lifters at 2.53 s a revolution, 25 at
-# 4.3 s, 48 at 6.35 s), whose part-revolution bias is far inside the tolerance, and it takes a third of the time.
-# The lab mill runs as its file says.
+# 4.3 s, 48 at 6.35 s), so a part-revolution mean, with the 15 % tolerance far wider than the lifters' ripple; it
+# saves a fifth to nearly half of each run. The lab mill runs as its file says.
 @pytest.mark.parametrize("example, record_s", [("lab_ball_mill.toml", None), ("pilot_sag_seed000.toml", 2.0),
                                                ("sag_5250x500_seed002.toml", 2.0),
                                                ("sag_34x17ft_slice_seed001.toml", 2.0)])
