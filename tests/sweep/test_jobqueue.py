@@ -2,14 +2,13 @@
 local processes by dask-jobqueue's own LocalCluster (the same job script and worker start-up as a batch queue's,
 with no queue), and each point gives the numbers of the point run alone."""
 
-import json
-
 import dask
-import numba
 import pytest
 
 from millsim.run import run_case
 from millsim.sweep import base_case, load_sweep, run_sweep, sweep_points
+
+from .conftest import summary_numbers
 
 jobqueue = pytest.importorskip("dask_jobqueue.local")
 distributed = pytest.importorskip("distributed")
@@ -32,14 +31,8 @@ values = ["70 %Nc", "80 %Nc"]
 threads_per_worker = 1
 """
 
-def _numbers(folder):
-    summary = json.loads((folder / "summary.json").read_text())
-    for key in ("wall_s", "case_file"):
-        summary.pop(key)
-    return summary
 
-
-def test_a_sweep_on_dask_jobqueue_workers_gives_each_point_as_run_alone(tmp_path, monkeypatch):
+def test_a_sweep_on_dask_jobqueue_workers_gives_each_point_as_run_alone(tmp_path, monkeypatch, one_thread):
     spec, root = load_sweep(SWEEP)
     points = sweep_points(spec)
     # one job a worker, one core and one Numba thread each, as docs/sweeps.md's SLURMCluster example per process.
@@ -63,12 +56,7 @@ def test_a_sweep_on_dask_jobqueue_workers_gives_each_point_as_run_alone(tmp_path
     assert (result.ran, result.skipped, result.failed) == (2, 0, 0)
     assert list(result.table["status"]) == ["done", "done"]
 
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)  # as in the workers: the force sums' last digits depend on the thread count
-    try:
-        for k, point in enumerate(points):
-            alone = tmp_path / f"alone{k}"
-            run_case(base_case(spec, root).with_overrides(point.overrides), output=alone)
-            assert _numbers(tmp_path / "sweep" / "points" / point.label) == _numbers(alone), point.label
-    finally:
-        numba.set_num_threads(before)
+    for k, point in enumerate(points):
+        alone = tmp_path / f"alone{k}"
+        run_case(base_case(spec, root).with_overrides(point.overrides), output=alone)
+        assert summary_numbers(tmp_path / "sweep" / "points" / point.label) == summary_numbers(alone), point.label

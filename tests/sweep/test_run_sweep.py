@@ -1,15 +1,13 @@
 """A sweep on a LocalCluster of two workers: the same numbers as its points run one by one; resuming skips the
 points done, continues the one stopped halfway, records a failed one and does not stop for it."""
 
-import json
-
-import numba
-import pytest
 from typer.testing import CliRunner
 
 from millsim.cli import app
 from millsim.run import MillRun, run_case
 from millsim.sweep import base_case, load_sweep, read_table, run_point, run_sweep, sweep_points
+
+from .conftest import summary_numbers
 
 SWEEP = """
 [sweep]
@@ -30,23 +28,6 @@ values = ["65 %Nc", "75 %Nc", "85 %Nc", "90 %Nc"]
 workers = 2
 threads_per_worker = 1
 """
-
-
-@pytest.fixture
-def one_thread():
-    """The points run on one Numba thread each: the references here must too (the sum of the per-thread force
-    buffers is taken in thread order, so the last digits depend on the thread count)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
-
-
-def _numbers(folder):
-    summary = json.loads((folder / "summary.json").read_text())
-    for key in ("wall_s", "case_file"):
-        summary.pop(key)
-    return summary
 
 
 def test_a_sweep_on_two_workers_equals_its_points_one_by_one_and_resumes(tmp_path, one_thread):
@@ -76,8 +57,8 @@ def test_a_sweep_on_two_workers_equals_its_points_one_by_one_and_resumes(tmp_pat
     for k in (1, 2):
         alone = tmp_path / f"alone{k}"
         run_case(cases[k], output=alone)
-        assert _numbers(where[k]) == _numbers(alone), points[k].label
-        assert table.loc[k, "net_power_kw"] == _numbers(alone)["net_power_kw"]
+        assert summary_numbers(where[k]) == summary_numbers(alone), points[k].label
+        assert table.loc[k, "net_power_kw"] == summary_numbers(alone)["net_power_kw"]
     assert table.loc[1, "seed"] != table.loc[2, "seed"]
     # the table on disk is the table returned, units and all
     back = read_table(out)
