@@ -48,7 +48,7 @@ REPOSE = dict(particle_diameter_m=0.008, particle_material="ore", fill_mass_kg=0
 @functools.lru_cache(maxsize=None)
 def _heap(friction, rolling):
     """The repose heap of REPOSE at one friction (particle-particle and particle-floor) and rolling resistance; run
-    once per session (the run is deterministic) and shared by the tests that use it."""
+    once per pytest run (the run is deterministic) and shared by the tests that use it."""
     return ReposeTest(**REPOSE).run(_materials(friction, friction, rolling=rolling))
 
 
