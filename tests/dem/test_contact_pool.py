@@ -101,7 +101,9 @@ def _touches_a_wall(sim, i):
     zlo, zhi = sim.periodic_z
     x, y, z = sim.state.position[i]
     z = zlo + (z - zlo) % (zhi - zlo)
-    return wall_candidates(x, y, z, sim.state.radius[i], sim.model.walls, sim._wall_kin, *scratch) > 0
+    nw = len(sim.walls)  # no triangle lists: every mesh's grid is searched
+    lists = (np.zeros(nw + 1, np.int64), np.zeros(0, np.int64), np.zeros(nw, np.int8), 0)
+    return wall_candidates(x, y, z, sim.state.radius[i], sim.model.walls, sim._wall_kin, *scratch, *lists) > 0
 
 
 def lifter_drum(angular_speed, positions):

@@ -206,10 +206,11 @@ def test_mesh_grid_levels_halve_from_the_largest_radius_down_to_the_smallest():
     assert mesh_grid_reaches(0.05, 0.0005, (10.0, 10.0, 1.0))[0] > 0.0005
 
 
-def _spheres_on_a_lifter_liner(radii):
+def _spheres_on_a_lifter_liner(radii, mesh_triangle_lists=True):
     from millsim.geometry import lifter_liner_mesh
 
     sim = make_sim(steel(e=0.5, mu=0.3, mur=0.05, youngs=1e8), "hertz", rolling="epsd2", periodic_z=(0.0, 0.2))
+    sim.mesh_triangle_lists = mesh_triangle_lists
     sim.add_wall(lifter_liner_mesh(0.8, 0.2, 12, 0.04, 0.04, "wall", angular_speed=0.5, n_z=4))
     # each size, at its own lifter, pressed 0.1 mm into the shell midway to the next lifter and onto the
     # lifter's top; the smaller ones also into the corner at the lifter's foot on its other side
@@ -229,19 +230,62 @@ def _spheres_on_a_lifter_liner(radii):
 
 def test_spheres_of_ten_sizes_feel_the_same_mesh_contacts_on_the_grid_levels_of_their_size(monkeypatch):
     """Each sphere looks up the finest mesh grid that covers its radius: the contacts of one grid sized for
-    the largest, bit for bit."""
+    the largest, bit for bit (the grids searched each step, without the rebuild's triangle lists)."""
     from millsim.dem import registry
+    from millsim.dem.layout import M_LEVELS
 
     radii = np.geomspace(0.004, 0.04, 10)
-    levels = _spheres_on_a_lifter_liner(radii)
-    assert levels.model.walls.grid_meta.shape[0] == 4  # 5, 10, 20 and 40 mm
+    levels = _spheres_on_a_lifter_liner(radii, mesh_triangle_lists=False)
+    assert levels.model.walls.grid_meta[0, M_LEVELS] == 4  # 5, 10, 20 and 40 mm
     monkeypatch.setattr(registry, "MESH_LEVEL_MAX_CELLS", 0)
-    single = _spheres_on_a_lifter_liner(radii)
-    assert single.model.walls.grid_meta.shape[0] == 1
+    single = _spheres_on_a_lifter_liner(radii, mesh_triangle_lists=False)
+    assert single.model.walls.grid_meta[0, M_LEVELS] == 1
     assert levels.n_contacts() == single.n_contacts() >= 10
     assert np.array_equal(levels.state.force, single.state.force)
     assert np.array_equal(levels.state.torque, single.state.torque)
     assert np.array_equal(levels.wall_torque, single.wall_torque)
+
+
+def test_the_rebuilds_triangle_lists_give_the_grid_searchs_contacts_bit_for_bit():
+    """Spheres of ten sizes on a turning lifter liner, then a polydisperse charge tumbling in a periodic lifter
+    drum for 0.4 s (many rebuilds, spheres crossing the periodic ends): the wall kernel testing each near
+    particle's listed triangles gives the forces, positions and liner torque of the grid search, bit for bit."""
+    radii = np.geomspace(0.004, 0.04, 10)
+    listed = _spheres_on_a_lifter_liner(radii)
+    searched = _spheres_on_a_lifter_liner(radii, mesh_triangle_lists=False)
+    assert listed._wall_contacts.listed.any() and not searched._wall_contacts.listed.any()
+    assert listed.n_contacts() == searched.n_contacts() >= 10
+    assert np.array_equal(listed.state.force, searched.state.force)
+    assert np.array_equal(listed.wall_torque, searched.wall_torque)
+
+    def tumbling(lists):
+        from millsim.geometry import lifter_liner_mesh
+
+        # gravity along the axis too: the charge slides along z, through the periodic ends, against the liner
+        sim = make_sim(steel(e=0.5, mu=0.5, mur=0.05, youngs=1e7), "hertz", rolling="epsd2",
+                       periodic_z=(0.0, 0.06), gravity=(0.0, -9.81, 3.0))
+        sim.mesh_triangle_lists = lists
+        sim.add_wall(lifter_liner_mesh(0.3, 0.06, 8, 0.02, 0.02, "wall", angular_speed=4.0, n_z=3))
+        rng = np.random.default_rng(5)
+        pos, rad = [], []
+        for x in np.arange(-0.1, 0.1, 0.021):
+            for y in np.arange(-0.12, 0.0, 0.021):
+                for z in (0.005, 0.025, 0.045):
+                    if math.hypot(x, y) < 0.11:
+                        pos.append((x, y, z))
+                        rad.append(rng.uniform(0.005, 0.0095))
+        sim.add_particles(pos, rad, "steel", velocities=rng.normal(0.0, 0.3, (len(pos), 3)))
+        sim.run(0.4)
+        return sim
+
+    a, b = tumbling(True), tumbling(False)
+    assert a.n_rebuilds == b.n_rebuilds > 20
+    z = a.state.position[:, 2]
+    assert a._wall_contacts.listed.any() and np.sum((z < a.skin) | (z > 0.06 - a.skin)) > 10  # listed with images
+    assert np.array_equal(a.state.position, b.state.position)
+    assert np.array_equal(a.state.angular_velocity, b.state.angular_velocity)
+    assert np.array_equal(a.wall_torque, b.wall_torque) and np.abs(a.wall_torque[0, 2]) > 0
+    assert a.wall_work[0] == b.wall_work[0]
 
 
 def test_convex_mesh_edge_is_one_contact():

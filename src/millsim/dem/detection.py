@@ -38,10 +38,11 @@ from millsim.dem.layout import (
     T_EDGE_ACTIVE,
     T_NORMAL,
 )
-from millsim.dem.registry import WALL_CYLINDER, WALL_PLANE
+from millsim.dem.registry import WALL_CYLINDER, WALL_MESH, WALL_PLANE
 
 MAX_WALL_CANDIDATES = 16  # wall contacts one sphere can have at once
 MAX_CELL_TRIANGLES = 32  # triangles of one mesh cell within reach of one sphere
+MAX_LISTED_TRIANGLES = 256  # a sphere's triangle list for one mesh; a longer one is not kept (the grid is searched)
 SMOOTH_FACET_COS = math.cos(math.radians(15.0))  # facets whose normals differ by less act as one smooth surface
 
 
@@ -109,8 +110,12 @@ def cylinder_candidate(px, py, pz, ri, w, g, cand_w, cand_n, cand_p, cand_d, can
 
 @njit(cache=True, inline="always")
 def wall_candidates(px, py, pz, ri, walls, wall_kin, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, near_t,
-                    near_feat, near_p, near_d2):
-    """Every wall contact of one sphere (``walls``: the model's WallGeometry); returns how many."""
+                    near_feat, near_p, near_d2, list_start, list_triangles, listed, q0):
+    """Every wall contact of one sphere (``walls``: the model's WallGeometry); returns how many.
+
+    ``list_start``, ``list_triangles``, ``listed``: the sphere's triangle lists of :func:`mesh_triangle_lists`, entry
+    q0 + w for wall w (where ``listed`` is 0 the mesh's grid is searched instead).
+    """
     nc = 0
     for w in range(walls.type.size):
         t = walls.type[w]
@@ -120,9 +125,12 @@ def wall_candidates(px, py, pz, ri, walls, wall_kin, cand_w, cand_n, cand_p, can
         elif t == WALL_CYLINDER:
             nc = cylinder_candidate(px, py, pz, ri, w, g, cand_w, cand_n, cand_p, cand_d, cand_tri, nc)
         else:
+            q = q0 + w
+            lo = list_start[q] if listed[q] else -1
             nc = mesh_candidates(px, py, pz, ri, w, int(g[G_MESH]), wall_kin[w], walls.triangles, walls.grid_meta,
-                                 walls.grid_start, walls.grid_triangles, cand_w, cand_n, cand_p, cand_d, cand_tri,
-                                 cand_feat, nc, near_t, near_feat, near_p, near_d2)
+                                 walls.grid_start, walls.grid_triangles, list_triangles, lo, list_start[q + 1],
+                                 cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p,
+                                 near_d2)
     return nc
 
 
@@ -187,12 +195,15 @@ def point_on_triangle(mesh_tri, t, px, py, pz, tol):
 
 
 @njit(cache=True)  # called, not inlined: inlined, it made the wall kernel the longest compile by far
-def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, grid_tris, cand_w,
-                     cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
+def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, grid_tris, list_triangles, list_lo,
+                    list_hi, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
     """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.
 
-    The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis) and looked up
-    in the finest of the mesh's grids (rows ``mesh``, ``mesh`` + 1, ...) whose reach covers its radius.
+    The sphere is taken into the mesh's body frame (rotation by -angle about the kinematic axis) and tests the
+    triangles of its own list, ``list_triangles[list_lo:list_hi]`` (:func:`mesh_triangle_lists`), or with
+    ``list_lo`` < 0 those of its cell in the finest of the mesh's grids (rows ``mesh``, ``mesh`` + 1, ...) whose
+    reach covers its radius. Both are in ascending order and hold every triangle within its radius, so the
+    contacts found are the same, in the same order.
     Triangle rows (18 floats): vertices a, b, c, unit normal, then flags of which edges (ab, bc, ca)
     and vertices can be contacted at all (convex or open ones: walls.mesh_feature_activity).
     Candidates are sorted face first, then edge, then vertex; an edge or vertex contact is dropped
@@ -208,29 +219,20 @@ def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, gr
     bx += ox
     by += oy
     bz += oz
-    # the finest size level of the mesh's grids that serves a sphere this large (rows finest first)
-    level = 0
-    n_levels = int(meta[mesh, M_LEVELS])
-    while level < n_levels - 1 and ri > meta[mesh + level, M_REACH]:
-        level += 1
-    mesh = mesh + level
-    gx = int(math.floor((bx - meta[mesh, M_LO]) / meta[mesh, M_CELL]))
-    gy = int(math.floor((by - meta[mesh, M_LO + 1]) / meta[mesh, M_CELL]))
-    gz = int(math.floor((bz - meta[mesh, M_LO + 2]) / meta[mesh, M_CELL]))
-    nxg, nyg, nzg = int(meta[mesh, M_DIMS]), int(meta[mesh, M_DIMS + 1]), int(meta[mesh, M_DIMS + 2])
-    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
-        return nc
-    cell = (gz * nyg + gy) * nxg + gx
-    base = int(meta[mesh, M_OFFSET])
-    a = grid_start[base + cell]
-    b = grid_start[base + cell + 1]
+    if list_lo >= 0:
+        ids, a, b = list_triangles, list_lo, list_hi
+    else:
+        cell, base = _grid_cell(bx, by, bz, ri, mesh, meta)
+        if cell < 0:
+            return nc
+        ids, a, b = grid_tris, grid_start[base + cell], grid_start[base + cell + 1]
     if a == b:
         return nc
-    # closest points of all triangles of the cell, once
+    # closest points of all triangles listed, once
     n_near = 0
     r2 = ri * ri
     for k in range(a, b):
-        t = grid_tris[k]
+        t = ids[k]
         q = mesh_tri[t]
         # a triangle whose plane is a radius away or more is out of reach (exact, and one dot
         # product instead of the closest-point search: cells sized for the largest body hold many)
@@ -320,6 +322,24 @@ def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, gr
                                   cand_n, cand_p, cand_d, cand_tri, cand_feat)
             nc += 1
     return nc
+
+
+@njit(cache=True, inline="always")
+def _grid_cell(bx, by, bz, ri, mesh, meta):
+    """The cell of body-frame point b in the finest level of mesh grid ``mesh`` whose reach covers radius ``ri``
+    (rows finest first), and that level's offset in the cell starts; cell -1 outside the grid."""
+    level = 0
+    n_levels = int(meta[mesh, M_LEVELS])
+    while level < n_levels - 1 and ri > meta[mesh + level, M_REACH]:
+        level += 1
+    mesh = mesh + level
+    gx = int(math.floor((bx - meta[mesh, M_LO]) / meta[mesh, M_CELL]))
+    gy = int(math.floor((by - meta[mesh, M_LO + 1]) / meta[mesh, M_CELL]))
+    gz = int(math.floor((bz - meta[mesh, M_LO + 2]) / meta[mesh, M_CELL]))
+    nxg, nyg, nzg = int(meta[mesh, M_DIMS]), int(meta[mesh, M_DIMS + 1]), int(meta[mesh, M_DIMS + 2])
+    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
+        return -1, 0
+    return (gz * nyg + gy) * nxg + gx, int(meta[mesh, M_OFFSET])
 
 
 @njit(cache=True, inline="always")
@@ -441,3 +461,126 @@ def near_wall_particles(pos, radius, reach, walls, wall_kin):
                     keep[i] = True
                     break
     return np.flatnonzero(keep)
+
+
+@njit(cache=True, inline="always")
+def _list_cell_triangles(bx, by, bz, reach, row, meta, grid_start, grid_tris, mesh_tri, out, n, cap):
+    """Append to ``out[n:]`` the triangles of list-grid row ``row`` within ``reach`` of body-frame point b (the
+    cell holding b lists all of them: the row's reach covers ``reach``), ascending; returns the new count, or
+    cap + 1 when more than ``cap`` would be held."""
+    gx = int(math.floor((bx - meta[row, M_LO]) / meta[row, M_CELL]))
+    gy = int(math.floor((by - meta[row, M_LO + 1]) / meta[row, M_CELL]))
+    gz = int(math.floor((bz - meta[row, M_LO + 2]) / meta[row, M_CELL]))
+    nxg, nyg, nzg = int(meta[row, M_DIMS]), int(meta[row, M_DIMS + 1]), int(meta[row, M_DIMS + 2])
+    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
+        return n  # farther than the grid's reach from every triangle
+    cell = (gz * nyg + gy) * nxg + gx
+    base = int(meta[row, M_OFFSET])
+    for k in range(grid_start[base + cell], grid_start[base + cell + 1]):
+        t = grid_tris[k]
+        q = mesh_tri[t]
+        dn = (bx - q[T_A]) * q[T_NORMAL] + (by - q[T_A + 1]) * q[T_NORMAL + 1] + (bz - q[T_A + 2]) * q[T_NORMAL + 2]
+        if dn >= reach or dn <= -reach:
+            continue
+        cpx, cpy, cpz, _ = closest_point_on_triangle(bx, by, bz, q[T_A], q[T_A + 1], q[T_A + 2], q[T_B], q[T_B + 1],
+                                                     q[T_B + 2], q[T_C], q[T_C + 1], q[T_C + 2])
+        dx, dy, dz = bx - cpx, by - cpy, bz - cpz
+        if dx * dx + dy * dy + dz * dz < reach * reach:
+            if n >= cap:
+                return cap + 1
+            out[n] = t
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _particle_mesh_list(px, py, pz, reach, skin, mesh, kin, walls, periodic_z, zlo, lz, out, cap):
+    """The triangles of one mesh within ``reach`` of a sphere's centre p, ascending and without repeats, into
+    ``out``; returns how many, or cap + 1 when more than ``cap``. With periodic z, a centre within ``skin`` of an
+    end also collects those of its image across that end (where the step may wrap it before the next rebuild)."""
+    ox, oy, oz = kin[K_ORIGIN], kin[K_ORIGIN + 1], kin[K_ORIGIN + 2]
+    row = mesh + int(walls.grid_meta[mesh, M_LEVELS])  # the list grid, after the size levels
+    n = 0
+    n_images = 1
+    if periodic_z and (pz - zlo < skin or zlo + lz - pz < skin):
+        n_images = 2
+    for image in range(n_images):
+        qz = pz
+        if image == 1:
+            qz = pz + lz if pz - zlo < skin else pz - lz
+        bx, by, bz = rotate_about_axis(px - ox, py - oy, qz - oz, kin[K_AXIS], kin[K_AXIS + 1], kin[K_AXIS + 2],
+                                       kin[K_COS], -kin[K_SIN])
+        n0 = n
+        n = _list_cell_triangles(bx + ox, by + oy, bz + oz, reach, row, walls.grid_meta, walls.grid_start,
+                                 walls.grid_triangles, walls.triangles, out, n, cap)
+        if n > cap:
+            return n
+        if image == 1:
+            # merge the image's ascending run into the first, dropping repeats
+            m = n0
+            for k in range(n0, n):
+                t = out[k]
+                pos = m
+                while pos > 0 and out[pos - 1] > t:
+                    pos -= 1
+                if pos > 0 and out[pos - 1] == t:
+                    continue
+                for j in range(m, pos, -1):
+                    out[j] = out[j - 1]
+                out[pos] = t
+                m += 1
+            n = m
+    return n
+
+
+@njit(cache=True, parallel=True)
+def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zlo, lz, enabled=True):
+    """Each near particle's triangles of each mesh within its radius plus ``skin``, the meshes where they are now.
+
+    Entry q = k n_walls + w (particle ``near[k]``, wall w): ``triangles[start[q]:start[q + 1]]``, ascending. They
+    hold every triangle the particle can touch until the next rebuild (it moves less than skin / 2, the mesh turns
+    less than skin / 2 at its rim: the step loop's rebuild tests), so the wall kernel tests these few instead of
+    a whole grid cell. ``listed[q]`` is 0 for a plane or cylinder and where a list would exceed
+    MAX_LISTED_TRIANGLES (the wall kernel then searches the grid), and everywhere unless ``enabled``.
+    Returns (start, triangles, listed).
+    """
+    n_walls = walls.type.size
+    nq = near.size * n_walls
+    counts = np.zeros(nq, np.int64)
+    listed = np.zeros(nq, np.int8)
+    n_chunks = min(near.size, 64) if enabled else 0
+    for c in prange(n_chunks):
+        buf = np.empty(MAX_LISTED_TRIANGLES + 1, np.int64)
+        for k in range(c * near.size // n_chunks, (c + 1) * near.size // n_chunks):
+            i = near[k]
+            pz = pos[i, 2]
+            if periodic_z:
+                pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
+            for w in range(n_walls):
+                if walls.type[w] != WALL_MESH:
+                    continue
+                m = _particle_mesh_list(pos[i, 0], pos[i, 1], pz, radius[i] + skin, skin, int(walls.geom[w, G_MESH]),
+                                        wall_kin[w], walls, periodic_z, zlo, lz, buf, MAX_LISTED_TRIANGLES)
+                if m <= MAX_LISTED_TRIANGLES:
+                    counts[k * n_walls + w] = m
+                    listed[k * n_walls + w] = 1
+    start = np.zeros(nq + 1, np.int64)
+    for q in range(nq):
+        start[q + 1] = start[q] + counts[q]
+    triangles = np.empty(start[nq], np.int64)
+    for c in prange(n_chunks):
+        buf = np.empty(MAX_LISTED_TRIANGLES + 1, np.int64)
+        for k in range(c * near.size // n_chunks, (c + 1) * near.size // n_chunks):
+            i = near[k]
+            pz = pos[i, 2]
+            if periodic_z:
+                pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
+            for w in range(n_walls):
+                q = k * n_walls + w
+                if not listed[q]:
+                    continue
+                m = _particle_mesh_list(pos[i, 0], pos[i, 1], pz, radius[i] + skin, skin, int(walls.geom[w, G_MESH]),
+                                        wall_kin[w], walls, periodic_z, zlo, lz, buf, MAX_LISTED_TRIANGLES)
+                for j in range(m):
+                    triangles[start[q] + j] = buf[j]
+    return start, triangles, listed

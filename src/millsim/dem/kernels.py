@@ -354,6 +354,7 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box,
         contact.normal_stiffness
     model = contact.params
     periodic_z, zlo, lz = box.periodic_z, box.zlo, box.lz
+    n_walls = walls.type.size
     wfb[:, :] = 0.0
     wtb[:, :] = 0.0
     n_ended = 0
@@ -376,7 +377,8 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box,
         if periodic_z:
             pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
         nc = wall_candidates(px, py, pz, ri, walls, wall_kin, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat,
-                             near_t, near_feat, near_p, near_d2)
+                             near_t, near_feat, near_p, near_d2, contacts.list_start, contacts.list_triangles,
+                             contacts.listed, kn * n_walls)
         # --- match candidates to history slots
         for s in range(n_slots):
             slot_used[s] = False

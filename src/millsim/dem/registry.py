@@ -125,16 +125,17 @@ class PackedWall:
     kinematics: np.ndarray  # (N_KIN,)
     radial_extent: tuple = (0.0, 0.0)  # a mesh's nearest and farthest distance from its axis (near-wall test), m
     triangles: np.ndarray | None = None  # a mesh's (T, N_TRI) rows
-    grid: list | None = None  # a mesh's (meta row, cell starts, cell triangles) per size level, finest first
+    grid: list | None = None  # a mesh's (meta row, cell starts, cell triangles) per size level, finest first, then
+    # the rebuild's list grid
 
 
-def pack_plane(wall: Plane, periodic_z, r_max, r_min=None):
+def pack_plane(wall: Plane, periodic_z, r_max, r_min=None, skin=0.0):
     g = np.zeros(N_GEOM)
     g[G_POINT:G_POINT + 3], g[G_NORMAL:G_NORMAL + 3] = wall.point, wall.normal
     return PackedWall(g, wall.rotation.as_row())
 
 
-def pack_cylinder(wall: Cylinder, periodic_z, r_max, r_min=None):
+def pack_cylinder(wall: Cylinder, periodic_z, r_max, r_min=None, skin=0.0):
     g = np.zeros(N_GEOM)
     g[G_ORIGIN:G_ORIGIN + 3], g[G_AXIS:G_AXIS + 3], g[G_RADIUS] = wall.origin, wall.axis, wall.radius
     return PackedWall(g, wall.rotation.as_row())
@@ -162,10 +163,11 @@ def mesh_grid_reaches(r_max, r_min, extent):
     return reaches[::-1]
 
 
-def pack_mesh(wall: TriangleMesh, periodic_z, r_max, r_min=None):
+def pack_mesh(wall: TriangleMesh, periodic_z, r_max, r_min=None, skin=0.0):
     """Triangles in the body frame (with periodic images near the seam), their contactable edges and vertices,
-    and cell grids for the body sizes from ``r_min`` to ``r_max`` (:func:`mesh_grid_reaches`; finest first);
-    G_MESH is filled in by the caller."""
+    cell grids for the body sizes from ``r_min`` to ``r_max`` (:func:`mesh_grid_reaches`; finest first) and,
+    after them, the grid the neighbour rebuild makes each near particle's triangle list from (reach r_max + skin:
+    one cell holds all of a list; millsim.dem.detection.mesh_triangle_lists). G_MESH is filled in by the caller."""
     tri = wall.triangles()
     if periodic_z is not None:
         tri = mesh_with_periodic_images(tri, *periodic_z, margin=2.0 * r_max)
@@ -178,6 +180,10 @@ def pack_mesh(wall: TriangleMesh, periodic_z, r_max, r_min=None):
         meta, start, cells = build_triangle_grid(tri, reach=1.01 * r, cell_size=max(2.0 * r, 1e-6))
         meta[M_LEVELS] = len(reaches)
         grid.append((meta, start, cells))
+    reach = 1.01 * (float(r_max) + float(skin))
+    meta, start, cells = build_triangle_grid(tri, reach=reach, cell_size=max(2.0 * reach, 1e-6))
+    meta[M_LEVELS] = len(reaches)  # not a size level: the step's search never picks it
+    grid.append((meta, start, cells))
     k = wall.rotation.as_row()
     g = np.zeros(N_GEOM)
     g[G_MESH] = -1
@@ -189,7 +195,7 @@ class WallType:
     name: str
     code: int
     cls: type
-    pack: Callable  # (wall, periodic_z, r_max, r_min) -> PackedWall
+    pack: Callable  # (wall, periodic_z, r_max, r_min, skin) -> PackedWall
 
 
 WALL_PLANE = 0

@@ -20,7 +20,7 @@ import numba
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.dem.detection import near_wall_particles
+from millsim.dem.detection import mesh_triangle_lists, near_wall_particles
 from millsim.dem.events import CollisionEvents
 from millsim.dem.kernels import collect_events, max_overlap_ratio, pair_property_tables
 from millsim.dem.layout import (
@@ -122,6 +122,9 @@ class Simulation:
         self.placement_tolerance = float(placement_tolerance)
         self.check_every = int(check_every)
         self.sort_every = 25  # neighbour rebuilds between two locality sorts (particles drift slowly)
+        # each near-wall particle's mesh triangles listed at every rebuild (False: the wall kernel searches the mesh
+        # grids' cells each step; the contacts are the same, bit for bit)
+        self.mesh_triangle_lists = True
         self.state = ParticleState.empty()
         # (radius m, material) of bodies that may appear later (fragments): the time step is chosen for them too
         self.expected_bodies = []
@@ -408,7 +411,8 @@ class Simulation:
                                    np.zeros(2, np.int64), st.position.copy())
         self._wall_contacts = WallContacts(np.zeros(0, np.int64), np.zeros(0, np.int32),
                                            *empty_pool(WALL_POOL_WIDTH, min_free=WALL_POOL_MIN_FREE),
-                                           np.zeros(2, np.int64), self.wall_slots, np.zeros(len(self.walls)))
+                                           np.zeros(2, np.int64), self.wall_slots, np.zeros(len(self.walls)),
+                                           np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int8))
         self._buffers = StepBuffers(np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)))
         self._ready = True
         self._rebuild(first=True)
@@ -427,7 +431,7 @@ class Simulation:
         self._walls_r_max = r_max  # the largest body the mesh grids and periodic images were built for
         for w in self.walls:
             kind = wall_type_of(w)
-            packed = kind.pack(w, self.periodic_z, r_max, r_min)
+            packed = kind.pack(w, self.periodic_z, r_max, r_min, self.skin)
             if packed.triangles is not None:
                 packed.geom[G_MESH] = len(mesh_meta)  # the mesh's first (finest) grid row
                 for meta, start, tris in packed.grid:
@@ -503,7 +507,10 @@ class Simulation:
         # a free row per near particle besides: a bed landing on a floor starts all its wall contacts at once
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
                         np.diff(wall_chunks), WALL_POOL_MIN_FREE)
-        self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy())
+        lists = mesh_triangle_lists(st.position, st.radius, self.skin, near, self.model.walls, self._wall_kin,
+                                    self.periodic_z is not None, zlo, zhi - zlo, self.mesh_triangle_lists)
+        self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy(),
+                                           *lists)
         nb = chunks.size - 1
         force, torque = self._buffers.force, self._buffers.torque
         if force.shape != (nb, n, 3):

@@ -66,6 +66,7 @@ WallContacts = namedtuple("WallContacts", [
     "chunks",  # ranges of ``near``
     "n_slots",  # wall-contact slots per near particle
     "built_angle",  # (W,) each wall's angle when ``near`` was found, rad
+    "list_start", "list_triangles", "listed",  # each near particle's mesh triangles (detection.mesh_triangle_lists)
 ])
 
 WallLoads = namedtuple("WallLoads", [
