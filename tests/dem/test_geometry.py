@@ -279,6 +279,10 @@ def test_the_rebuilds_triangle_lists_give_the_grid_searchs_contacts_bit_for_bit(
         return sim
 
     a, b = tumbling(True), tumbling(False)
+    wider = tumbling(True)
+    wider.skin *= 2.0  # wider than the walls' list grids were built for: their grids are searched instead
+    wider._rebuild()
+    assert not wider._wall_contacts.listed.any()
     assert a.n_rebuilds == b.n_rebuilds > 20
     z = a.state.position[:, 2]
     assert a._wall_contacts.listed.any() and np.sum((z < a.skin) | (z > 0.06 - a.skin)) > 10  # listed with images

@@ -429,6 +429,7 @@ class Simulation:
         # the mesh grids' finest level serves the smallest body, expected ones (fragments) included
         r_min = min([float(self.state.radius.min())] + [r for r, _ in self.expected_bodies])
         self._walls_r_max = r_max  # the largest body the mesh grids and periodic images were built for
+        self._walls_skin = self.skin  # the skin the meshes' list grids were built for
         for w in self.walls:
             kind = wall_type_of(w)
             packed = kind.pack(w, self.periodic_z, r_max, r_min, self.skin)
@@ -507,8 +508,10 @@ class Simulation:
         # a free row per near particle besides: a bed landing on a floor starts all its wall contacts at once
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
                         np.diff(wall_chunks), WALL_POOL_MIN_FREE)
+        # a skin widened since the walls were packed outgrows their list grids: the grids are searched instead
         lists = mesh_triangle_lists(st.position, st.radius, self.skin, near, self.model.walls, self._wall_kin,
-                                    self.periodic_z is not None, zlo, zhi - zlo, self.mesh_triangle_lists)
+                                    self.periodic_z is not None, zlo, zhi - zlo,
+                                    self.mesh_triangle_lists and self.skin <= self._walls_skin)
         self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy(),
                                            *lists)
         nb = chunks.size - 1
