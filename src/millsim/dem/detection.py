@@ -194,7 +194,9 @@ def point_on_triangle(mesh_tri, t, px, py, pz, tol):
     return dx * dx + dy * dy + dz * dz < tol * tol
 
 
-@njit(cache=True)  # called, not inlined: inlined, it made the wall kernel the longest compile by far
+# called, not inlined (inlined, it made the wall kernel the longest compile by far), and compiled without Numba's
+# reference counting: it allocates nothing, and each of its array arguments cost two atomic adds a call
+@njit(cache=True, _nrt=False)
 def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, grid_tris, list_triangles, list_lo,
                     list_hi, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
     """Contacts of a sphere with one triangle mesh, without double counting across shared edges and vertices.

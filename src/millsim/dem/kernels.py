@@ -342,7 +342,23 @@ def wall_forces(particles, walls, wall_kin, contacts, contact, box, dt, time, fo
 @njit(cache=True, error_model="numpy")
 def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb, wtb,
                           ended_rows):
-    """:func:`wall_forces` for the near particles of chunk ``c``; returns (contacts ended, contacts without a slot)."""
+    """:func:`wall_forces` for the near particles of chunk ``c``: its scratch arrays, then the work itself."""
+    m, t = MAX_WALL_CANDIDATES, MAX_CELL_TRIANGLES
+    return _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque,
+                                      wfb, wtb, ended_rows, np.empty(m, np.int64), np.empty((m, 3)), np.empty((m, 3)),
+                                      np.empty(m), np.empty(m, np.int64), np.empty(m, np.int64),
+                                      np.empty(contacts.n_slots, np.bool_), np.empty(t, np.int64),
+                                      np.empty(t, np.int64), np.empty((t, 3)), np.empty(t))
+
+
+# compiled without Numba's reference counting (it allocates nothing): with it, each array passed on to a helper
+# and each view counted its references with atomic adds on every particle, a quarter of the kernel's time
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb,
+                               wtb, ended_rows, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, slot_used,
+                               near_t, near_feat, near_p, near_d2):
+    """The work of :func:`_wall_forces_of_chunk` in the scratch arrays given; returns (contacts ended, contacts
+    without a slot)."""
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     radius, mass, material = particles.radius, particles.mass, particles.material
     wall_material = walls.material
@@ -359,17 +375,6 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box,
     wtb[:, :] = 0.0
     n_ended = 0
     n_over = 0
-    cand_w = np.empty(MAX_WALL_CANDIDATES, np.int64)
-    cand_n = np.empty((MAX_WALL_CANDIDATES, 3))
-    cand_p = np.empty((MAX_WALL_CANDIDATES, 3))
-    cand_d = np.empty(MAX_WALL_CANDIDATES)
-    cand_tri = np.empty(MAX_WALL_CANDIDATES, np.int64)
-    cand_feat = np.empty(MAX_WALL_CANDIDATES, np.int64)
-    slot_used = np.empty(n_slots, np.bool_)
-    near_t = np.empty(MAX_CELL_TRIANGLES, np.int64)
-    near_feat = np.empty(MAX_CELL_TRIANGLES, np.int64)
-    near_p = np.empty((MAX_CELL_TRIANGLES, 3))
-    near_d2 = np.empty(MAX_CELL_TRIANGLES)
     for kn in range(chunk_bounds[c], chunk_bounds[c + 1]):
         i = wall_near[kn]
         ri = radius[i]
