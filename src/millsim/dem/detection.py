@@ -195,7 +195,7 @@ def point_on_triangle(mesh_tri, t, px, py, pz, tol):
 
 
 # called, not inlined (inlined, it made the wall kernel the longest compile by far), and compiled without Numba's
-# reference counting: it allocates nothing, and each of its array arguments cost two atomic adds a call
+# reference counting: it allocates nothing, and would otherwise count a reference to each array argument per call
 @njit(cache=True, _nrt=False)
 def mesh_candidates(px, py, pz, ri, w, mesh, kin, mesh_tri, meta, grid_start, grid_tris, list_triangles, list_lo,
                     list_hi, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, nc, near_t, near_feat, near_p, near_d2):
@@ -535,6 +535,17 @@ def _particle_mesh_list(px, py, pz, reach, skin, mesh, kin, walls, periodic_z, z
     return n
 
 
+@njit(cache=True, inline="always")
+def _near_particle_list(pos, radius, skin, i, w, walls, wall_kin, periodic_z, zlo, lz, buf):
+    """Particle i's list for mesh w into ``buf`` (:func:`_particle_mesh_list`), its centre wrapped into the periodic
+    box as the wall kernel wraps it; returns the count (MAX_LISTED_TRIANGLES + 1: too long)."""
+    pz = pos[i, 2]
+    if periodic_z:
+        pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
+    return _particle_mesh_list(pos[i, 0], pos[i, 1], pz, radius[i] + skin, skin, int(walls.geom[w, G_MESH]),
+                               wall_kin[w], walls, periodic_z, zlo, lz, buf, MAX_LISTED_TRIANGLES)
+
+
 @njit(cache=True, parallel=True)
 def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zlo, lz, enabled=True):
     """Each near particle's triangles of each mesh within its radius plus ``skin``, the meshes where they are now.
@@ -554,15 +565,10 @@ def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zl
     for c in prange(n_chunks):
         buf = np.empty(MAX_LISTED_TRIANGLES + 1, np.int64)
         for k in range(c * near.size // n_chunks, (c + 1) * near.size // n_chunks):
-            i = near[k]
-            pz = pos[i, 2]
-            if periodic_z:
-                pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
             for w in range(n_walls):
                 if walls.type[w] != WALL_MESH:
                     continue
-                m = _particle_mesh_list(pos[i, 0], pos[i, 1], pz, radius[i] + skin, skin, int(walls.geom[w, G_MESH]),
-                                        wall_kin[w], walls, periodic_z, zlo, lz, buf, MAX_LISTED_TRIANGLES)
+                m = _near_particle_list(pos, radius, skin, near[k], w, walls, wall_kin, periodic_z, zlo, lz, buf)
                 if m <= MAX_LISTED_TRIANGLES:
                     counts[k * n_walls + w] = m
                     listed[k * n_walls + w] = 1
@@ -573,16 +579,11 @@ def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zl
     for c in prange(n_chunks):
         buf = np.empty(MAX_LISTED_TRIANGLES + 1, np.int64)
         for k in range(c * near.size // n_chunks, (c + 1) * near.size // n_chunks):
-            i = near[k]
-            pz = pos[i, 2]
-            if periodic_z:
-                pz = zlo + (pz - zlo) - lz * math.floor((pz - zlo) / lz)
             for w in range(n_walls):
                 q = k * n_walls + w
                 if not listed[q]:
                     continue
-                m = _particle_mesh_list(pos[i, 0], pos[i, 1], pz, radius[i] + skin, skin, int(walls.geom[w, G_MESH]),
-                                        wall_kin[w], walls, periodic_z, zlo, lz, buf, MAX_LISTED_TRIANGLES)
+                m = _near_particle_list(pos, radius, skin, near[k], w, walls, wall_kin, periodic_z, zlo, lz, buf)
                 for j in range(m):
                     triangles[start[q] + j] = buf[j]
     return start, triangles, listed

@@ -352,7 +352,7 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box,
 
 
 # compiled without Numba's reference counting (it allocates nothing): with it, each array passed on to a helper
-# and each view counted its references with atomic adds on every particle, a quarter of the kernel's time
+# and each view counts its references with atomic adds, per near particle
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb,
                                wtb, ended_rows, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, slot_used,
