@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from millsim._validation import InputError
-from millsim.breakage import abrasion_appearance, abrasion_mass_loss, ta_from_tumbling_t10
+from millsim.breakage import abrasion_appearance, abrasion_mass_loss, abrasion_shrinkage_rate, ta_from_tumbling_t10
 
 
 def test_abrasion_loss_is_proportional_to_shear_energy_and_capped():
@@ -23,8 +23,16 @@ def test_abraded_material_reports_below_a_tenth_of_the_parent():
     assert frac[coarse].sum() == 0.0
 
 
+def test_a_worn_rock_leaves_a_sqrt2_class_at_the_wear_rate_over_1_04():
+    """3 ln(sqrt 2) = 1.0397 of ln m per sqrt(2) class: the parents cross its lower edge at a / 1.0397."""
+    assert abrasion_shrinkage_rate(1e-3, 64.0, 64.0 / np.sqrt(2)) == pytest.approx(1e-3 / 1.0397208, rel=1e-7)
+    assert abrasion_shrinkage_rate(1e-3, 64.0, 32.0) == pytest.approx(1e-3 / (3 * np.log(2.0)), rel=1e-14)
+
+
 def test_bad_abrasion_input():
     with pytest.raises(InputError, match="shear_energy_j"):
         abrasion_mass_loss(-1.0, 1e-6)
     with pytest.raises(InputError, match="parent_class"):
         abrasion_appearance([10.0, 5.0, 1.0], 5)
+    with pytest.raises(InputError, match="need 0 < lower < upper"):
+        abrasion_shrinkage_rate(1e-3, 10.0, 20.0)

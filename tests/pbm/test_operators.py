@@ -129,3 +129,33 @@ def test_grid_and_stressing_inputs_are_checked():
     grid = _grid()
     with pytest.raises(InputError, match="covers"):
         build_operators(grid, [ORE], Environment((Stressing("bed", np.ones((1, 2, 1)), np.ones((1, 2, 1))),)))
+
+
+def test_abraded_rocks_shrink_as_one_rock_does():
+    """Abrasion alone at the relative rate a: each rock's mass is m0 exp(-a t), so the parents' mass falls as
+    exp(-a t) and their mass-weighted mean ln m by exactly a t; they keep their fracture-energy class. On
+    classes of equal width Delta in ln m the parents march down as a Poisson process of rate a / Delta."""
+    from scipy.linalg import expm
+    from scipy.stats import poisson
+
+    from millsim.pbm import SurfaceBreakage
+
+    step = 2.0 ** (1 / 12)  # fine classes, so the worn parents stay far above their products (< d/10)
+    edges = 100.0 / step ** np.arange(61)
+    grid = PbmGrid(tuple(np.append(edges, 0.0)), energy_ratio_edges=(0.5, 1.0, 2.0))
+    C, N, J = grid.shape
+    a = 2e-3  # 1/s
+    ops = build_operators(grid, [ORE], Environment((), SurfaceBreakage(np.full((C, N), a))))
+    assert np.abs(ops.surface.sum(axis=0)).max() < 1e-12 * np.abs(ops.surface).max()
+    w0 = np.zeros(grid.shape)
+    w0[0, 0, 2] = 1.0  # 1 kg of 100-94 mm rocks, all in fracture-energy class 2
+    t = np.log(4.0) / a  # each rock keeps a quarter of its mass: 100 mm -> 63 mm
+    w = (expm(ops.surface * t) @ w0.ravel()).reshape(grid.shape)[0]
+    parents = w[:40]  # 100 to 10 mm; the worn material lies below a tenth of 94 mm
+    assert parents[:, [0, 1, 3]].max() == 0.0
+    delta = 3 * np.log(step)
+    expected = 0.25 * poisson.pmf(np.arange(40), a * t / delta)
+    np.testing.assert_allclose(parents[:, 2], expected, rtol=0, atol=1e-12)
+    ln_m = -delta * np.arange(40)  # ln m of each class's centre, from the first's
+    assert (ln_m * parents[:, 2]).sum() / parents.sum() == pytest.approx(-a * t, rel=1e-9)
+    assert ops.surface_loss[grid.state_index(0, 0, 2)] == pytest.approx(a + a / delta, rel=1e-12)

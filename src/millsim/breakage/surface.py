@@ -10,6 +10,8 @@ Two conventions are offered:
 
 In both, the JK convention places the abraded material below one tenth of the parent size; here it
 is spread over that range by a Gaudin-Schuhmann distribution P(x) = (x / (d/10))^m (m = 1 by default).
+The worn parent itself shrinks: in a size-class model it leaves its class across the lower edge
+(:func:`abrasion_shrinkage_rate`; notes/models.md 2.4, the moving boundary).
 """
 
 from __future__ import annotations
@@ -30,6 +32,23 @@ def abrasion_mass_loss(shear_energy_j, abrasion_rate_kg_per_j, particle_mass_kg=
         require_positive("particle_mass_kg", particle_mass_kg)
         loss = np.minimum(loss, particle_mass_kg)
     return float(loss) if np.ndim(loss) == 0 else loss
+
+
+def abrasion_shrinkage_rate(abrasion_rate_per_s, upper_mm, lower_mm):
+    """Share of a size class's mass per second that wears below the class's lower edge, 1/s.
+
+    A rock losing mass at the relative rate a (1/s) moves down in s = ln m at the speed a; with its
+    class's mass spread evenly in s (the first-order upwind cell of the moving boundary), the mass that
+    crosses the lower edge per second is a W / Delta_s, Delta_s = ln(m_upper / m_lower) = 3 ln(x_upper /
+    x_lower). So the parents leave the class at the rate a / (3 ln(x_upper / x_lower)): a / 1.04 for
+    sqrt(2) classes. The mass-weighted mean ln m of the parents then falls at exactly a, as for one
+    rock. Source: the shrinking-parent term of notes/models.md 2.4 (the parent stays in its class until
+    its size drops below the lower bound), written as the population balance's transport in ln m.
+    """
+    require_nonnegative("abrasion_rate_per_s", abrasion_rate_per_s)
+    if not (0.0 < lower_mm < upper_mm and np.isfinite(upper_mm)):
+        raise InputError(f"size class {upper_mm!r} to {lower_mm!r} mm is invalid: need 0 < lower < upper (mm)")
+    return float(abrasion_rate_per_s) / (3.0 * np.log(upper_mm / lower_mm))
 
 
 def ta_from_tumbling_t10(t10_percent):

@@ -8,7 +8,9 @@ kg) obeys (Carvalho & Tavares 2013; notes/models.md 2.3)
 - A_body: stressing of DEM-size bodies, per unit mass (independent of the hold-up);
 - A_bed: stressing of sub-DEM beds, lambda m_c; divided by W, the sub-DEM hold-up, it is the share
   of the hold-up captured per second;
-- A_surface: abrasion; d: discharge rate of each state (1/s); f: feed (kg/s).
+- A_surface: abrasion (the worn material below a tenth of the parent's size, the parents shrinking
+  into the next finer class with their fracture-energy class kept); d: discharge rate of each state
+  (1/s); f: feed (kg/s).
 
 For one stressing of specific energy e of the material in fracture-energy class j (fracture energies
 log-uniform on [lo_j, hi_j]):
@@ -37,7 +39,7 @@ import numpy as np
 from millsim._validation import InputError
 from millsim.breakage.damage import damage
 from millsim.breakage.progeny import appearance_function, default_tn_model
-from millsim.breakage.surface import abrasion_appearance
+from millsim.breakage.surface import abrasion_appearance, abrasion_shrinkage_rate
 from millsim.pbm.grid import PbmGrid
 from millsim.pbm.stressing import Environment
 
@@ -211,6 +213,11 @@ def build_operators(grid: PbmGrid, ores, environment: Environment, n_t10_nodes=T
                     rows = grid.state_index(c, i2, np.arange(J))
                     surface[np.ix_(rows, cols)] += a * frac[i2] * pristine[c, i2][:, None]
                 surface_loss[cols] += a * (1.0 - frac[i])
+                # the worn parents shrink out of the class, keeping their strength relative to E50(d)
+                shrink = abrasion_shrinkage_rate(a, edges[i], edges[i + 1]) if edges[i + 1] > 0 else 0.0
+                surface[cols, cols] -= shrink
+                surface[grid.state_index(c, i + 1, np.arange(J)), cols] += shrink
+                surface_loss[cols] += shrink
     return Operators(grid, pristine, mats["body"], mats["bed"], surface, losses["body"], losses["bed"], surface_loss)
 
 
