@@ -118,3 +118,16 @@ def test_a_run_is_refused_a_time_to_stop_at_that_is_not_a_time(tmp_path):
         run.advance(until=-1.0)
     with pytest.raises(InputError, match="has not finished"):
         run.result()
+
+
+def test_the_spectra_share_energy_by_the_real_moduli_where_the_dem_softened_them(tmp_path):
+    """materials.X.real_youngs_modulus: the split by stiffness of the spectra uses it, not the DEM's 100 MPa."""
+    case = default_case().with_overrides(QUICK | {"materials.steel.real_youngs_modulus": "200 GPa"})
+    assert case.materials["steel"].split_modulus == (200e9, 0.3)
+    assert case.materials["liner"].split_modulus == (100e6, 0.3)
+    ds = run_case(case).spectra
+    names = list(case.materials)
+    moduli = dict(zip(names, ds.attrs["split_youngs_moduli_pa"]))
+    assert moduli == {"steel": 200e9, "liner": 100e6}
+    with pytest.raises(InputError, match=r"materials\.real_youngs_modulus"):
+        default_case().with_overrides({"materials.steel.real_youngs_modulus": "-1 GPa"})

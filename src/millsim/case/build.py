@@ -207,7 +207,8 @@ def attach_breakage(model: MillModel):
                                                       abrasion_rate=b.abrasion_rate)
         except InputError as err:
             raise InputError(f"breakage.ores.{material}: {err}") from None
-    moduli = {m: (y, case.materials[m].poisson_ratio) for m, y in b.moduli.items()}
+    moduli = {m: mat.split_modulus for m, mat in case.materials.items() if mat.real_youngs_modulus is not None}
+    moduli.update({m: (y, case.materials[m].poisson_ratio) for m, y in b.moduli.items()})
     seed = int(np.random.SeedSequence([case.run.seed, 2]).generate_state(1)[0])  # its own stream of the case seed
     settings = BreakageSettings(ores, b.min_fragment_size or case.charge.ore_size_range[0], b.energy_measure, b.split,
                                 b.damage_model, b.minimum_energy, b.absorption_efficiency, b.qualified_size,

@@ -233,11 +233,20 @@ class Material(_Section):
     density: Density
     youngs_modulus: Pressure
     poisson_ratio: float = Field(0.3, gt=-1.0, lt=0.5)
+    real_youngs_modulus: Pressure | None = Field(
+        None, description="the material's own Young's modulus where youngs_modulus is softened for the DEM: it shares "
+                          "each collision's energy between the bodies (the split by stiffness of the spectra and of "
+                          "breakage in the DEM); none: youngs_modulus", json_schema_extra={"unit": "Pa"})
 
     @model_validator(mode="after")
     def _check(self):
-        self._require("materials", positive=("density", "youngs_modulus"))
+        self._require("materials", positive=("density", "youngs_modulus", "real_youngs_modulus"))
         return self
+
+    @property
+    def split_modulus(self):
+        """(Young's modulus Pa, Poisson ratio) that share a collision's energy: the real modulus where given."""
+        return (self.real_youngs_modulus or self.youngs_modulus, self.poisson_ratio)
 
 
 class ContactPair(_Section):
@@ -504,7 +513,8 @@ class Breakage(_Section):
     split: Literal["stiffness", "mass"] = Field("stiffness", description="how a collision's energy is shared "
                                                 "between its bodies")
     moduli: dict[str, Pressure] = Field(default_factory=dict, description="material -> real Young's modulus for "
-                                        "the split by stiffness, where the DEM's is softened",
+                                        "the split by stiffness, where the DEM's is softened; default: the "
+                                        "material's real_youngs_modulus",
                                         json_schema_extra={"unit": "Pa"})
     minimum_energy: Energy = Field("1e-4 J", description="collision energies a body takes below this do nothing")
     absorption_efficiency: float = Field(1.0, gt=0.0, le=1.0, description="share of its energy a body absorbs")

@@ -128,8 +128,9 @@ class Record(Phase):
 
             d = 2 * sim.state.radius
             size_classes = default_size_classes([d.min(), d.max(), run.model.breakage.settings.min_fragment_size_m])
+        split_moduli = {m: mat.split_modulus for m, mat in case.materials.items() if m in sim.materials.materials}
         run.recorder = SpectraRecorder(sim, run.batch, mill_radius=case.mill.diameter / 2, store=store,
-                                       size_classes=size_classes,
+                                       size_classes=size_classes, split_moduli=split_moduli,
                                        attrs=dict(case=case.name, case_hash=run.case_hash, seed=case.run.seed))
         return run.recorder.steps_for_batches(run.n_rev)
 

@@ -289,6 +289,8 @@ class SpectraAccumulator:
         ds.attrs.update(dict(n_batches=nb, sampled_s=float(total_t), energy_split=self.energy_split,
                              net_power_w=float(work.sum() / total_t), dissipation_w=float(dissipation.sum() / total_t),
                              energy_balance=float(dissipation.sum() / work.sum()) if work.sum() != 0 else float("nan")))
+        if self.energy_split == "stiffness" and self.youngs is not None:
+            ds.attrs["split_youngs_moduli_pa"] = self.youngs  # by material index: what shared the energies
         if attrs:
             ds.attrs.update(attrs)
         return ds

@@ -56,3 +56,18 @@ def test_the_demo_case_gives_each_rock_its_fracture_energy_and_writes_back_its_u
     assert abs(np.median(ratio)) < 0.1 and ratio.std() == pytest.approx(0.46, rel=0.15)  # lognormal, sigma 0.46
     assert model.sim.expected_bodies == [(0.005, "ore")]
     assert json.dumps(bk.summary())  # plain data
+
+
+def test_the_materials_real_moduli_share_the_energy_unless_breakage_moduli_says_otherwise():
+    import numpy as np
+
+    real = {"materials.steel.real_youngs_modulus": "200 GPa", "materials.ore.real_youngs_modulus": "50 GPa",
+            "materials.liner.real_youngs_modulus": "200 GPa"}
+    given = build_mill(demo()).breakage._compliance  # breakage.moduli = steel 200, ore 50, liner 200 GPa
+    from_materials = build_mill(demo(**real, **{"breakage.moduli": {}})).breakage._compliance
+    np.testing.assert_array_equal(from_materials, given)
+    softened = build_mill(demo(**{"breakage.moduli": {}})).breakage._compliance
+    assert np.all(softened > 10 * given)  # the DEM's 500 MPa
+    overridden = build_mill(demo(**real, **{"breakage.moduli": {"ore": "5 GPa"}})).breakage._compliance
+    ore = build_mill(demo()).sim.materials.index("ore")
+    assert overridden[ore] == pytest.approx(10 * given[ore], rel=1e-12)
