@@ -303,3 +303,31 @@ def test_rocks_added_to_a_periodic_slice_touch_no_body_nor_its_image_across_the_
         others = np.abs(np.delete(new, k, axis=0) - p)
         others[:, 2] = np.minimum(others[:, 2], lz - others[:, 2])
         assert np.all(np.linalg.norm(others, axis=1) >= 0.016 - 1e-12)
+
+
+def test_the_superficial_breakage_rate_wears_coarse_rocks_faster_per_joule(cycle):
+    """Yahyaei et al. (2015): dm / m = R dE_ss, E_ss the energy per surface area; a sphere taking P W/kg then
+    loses a = R P rho d / 6 of its mass a second, in proportion to its size at the same specific power."""
+    from millsim.pbm import environment_from_spectra
+    from millsim.pbm.mill import grid_from_case
+
+    cyc, _, _ = cycle
+    ds = cyc.spectra_of_stage[0]
+    case = load_case(SMALL_SAG).with_overrides({"pbm.superficial_breakage_rate": "8 m2/kWh"})
+    assert case.pbm.superficial_breakage_rate == pytest.approx(8 / 3.6e6, rel=1e-12)  # m2/J
+    grid = grid_from_case(case)
+    env = environment_from_spectra(ds, grid, [2700.0], superficial_rate_m2_per_kwh=8.0)
+    sheared = environment_from_spectra(ds, grid, [2700.0], abrasion_rate_kg_per_j=1e-5)
+    both = environment_from_spectra(ds, grid, [2700.0], abrasion_rate_kg_per_j=1e-5, superficial_rate_m2_per_kwh=8.0)
+    held = ds.holdup_kg.sel(kind="rock", component=0).values
+    power = ds.specific_power_cumulative.sel(kind="rock", component=0, measure="total").values[:, 0]
+    d_m = np.sqrt(ds.size_class_low_m.values * ds.size_class_high_m.values)
+    checked = 0
+    for k in np.nonzero(held > 0)[0]:
+        i = int(grid.size_index(d_m[k] * 1e3))
+        if not grid.dem_size[i]:
+            continue
+        assert env.surface.rate[0, i] == pytest.approx(8.0 / 3.6e6 * power[k] * 2700.0 * d_m[k] / 6, rel=1e-12)
+        assert both.surface.rate[0, i] == pytest.approx(env.surface.rate[0, i] + sheared.surface.rate[0, i], rel=1e-12)
+        checked += 1
+    assert checked >= 2

@@ -7,7 +7,8 @@
 - energy split between two bodies: :func:`energy_split_stiffness`, :func:`energy_split_mass`;
 - progeny: :func:`t10_tavares`, :func:`t10_jk`, :class:`IncompleteBetaTn`, :class:`TabulatedTn`,
   :func:`appearance_function`, :func:`sample_fragments`;
-- surface breakage: :func:`abrasion_mass_loss`, :func:`abrasion_appearance`, :func:`abrasion_shrinkage_rate`;
+- surface breakage: :func:`abrasion_mass_loss`, :func:`abrasion_appearance`, :func:`abrasion_shrinkage_rate`,
+  :func:`superficial_abrasion_rate`;
 - lab-test fitting: :func:`fit_fracture_energy`, :func:`fit_t10_tavares`, :func:`fit_t10_jk`;
 - the Lvov-Chitalov useful-energy method: :func:`nominal_breakage_energy`, :func:`grinding_efficiency`;
 - the ore library: :func:`load_ore`, :func:`list_ores`;
@@ -47,6 +48,7 @@ from millsim.breakage.surface import (
     abrasion_appearance,
     abrasion_mass_loss,
     abrasion_shrinkage_rate,
+    superficial_abrasion_rate,
     ta_from_tumbling_t10,
 )
 from millsim.breakage.useful_energy import (

@@ -1,10 +1,14 @@
 """Surface breakage (abrasion): mass lost from a particle's surface under shear (tangential) energy.
 
-Two conventions are offered:
+Three conventions are offered:
 
 - a mechanistic rate, mass loss proportional to the tangential energy the particle dissipates,
   m_lost = k_a E_shear (k_a in kg/J), as used with DEM shear energy spectra (Tavares & Carvalho 2009;
   Carvalho & Tavares 2013 relate the abrasion rate to the tangential energy);
+- the superficial breakage rate R of Yahyaei, Weerasekara & Powell (2015), measured in pilot mills: the
+  share of a rock's mass worn off per unit of energy given to its surface, R in 1/(kWh/m2) (2 to 16 for
+  two ores in 0.8-1.8 m mills), which wears a coarse rock faster per joule than a fine one
+  (:func:`superficial_abrasion_rate`);
 - the JK tumbling parameter t_a = t10 / 10, where t10 is the % passing one tenth of the initial size
   after the standard 10 min tumbling of -55+38 mm particles (Napier-Munn et al. 1996, sec. 4.3.4).
 
@@ -49,6 +53,29 @@ def abrasion_shrinkage_rate(abrasion_rate_per_s, upper_mm, lower_mm):
     if not (0.0 < lower_mm < upper_mm and np.isfinite(upper_mm)):
         raise InputError(f"size class {upper_mm!r} to {lower_mm!r} mm is invalid: need 0 < lower < upper (mm)")
     return float(abrasion_rate_per_s) / (3.0 * np.log(upper_mm / lower_mm))
+
+
+KWH = 3.6e6  # J
+
+
+def superficial_abrasion_rate(superficial_rate_m2_per_kwh, specific_power_w_per_kg, size_m, density_kg_m3):
+    """Share of a rock's mass worn off per second, 1/s, at the superficial breakage rate R.
+
+    Yahyaei, Weerasekara & Powell (2015) define R as the fractional mass loss per surface-specific energy
+    E_ss (energy per surface area, kWh/m2): dm / m = R dE_ss. For a sphere of diameter d taking the power
+    P per kilogram, dE_ss / dt = P m / (pi d^2) and m / (pi d^2) = rho d / 6, so
+
+        a = R P rho d / 6     (R in m2/J here: R[1/(kWh/m2)] / 3.6e6),
+
+    the mass worn off per joule k_a = R rho d / 6 growing with the rock's size. R in m2/kWh (= 1/(kWh/m2)),
+    P in W/kg, d in m, rho in kg/m3.
+    """
+    require_nonnegative("superficial_rate_m2_per_kwh", superficial_rate_m2_per_kwh)
+    require_nonnegative("specific_power_w_per_kg", specific_power_w_per_kg)
+    require_positive("size_m", size_m)
+    require_positive("density_kg_m3", density_kg_m3)
+    return (superficial_rate_m2_per_kwh / KWH * np.asarray(specific_power_w_per_kg, float) * density_kg_m3
+            * np.asarray(size_m, float) / 6.0)
 
 
 def ta_from_tumbling_t10(t10_percent):

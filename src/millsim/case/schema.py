@@ -50,6 +50,7 @@ Rate = _quantity("1/s")
 Area = _quantity("m2")
 VolumeRate = _quantity("m3/s")
 MassPerEnergy = _quantity("kg/J")
+AreaPerEnergy = _quantity("m2/J")
 Energy = _quantity("J")
 SpecificEnergy = _quantity("J/kg")
 Angle = _quantity("deg")
@@ -409,6 +410,11 @@ class Pbm(_Section):
                                                       "the particles: the normal part (Tavares) or all of it")
     abrasion_rate: MassPerEnergy = Field("0 kg/J", description="mass worn off DEM-size rocks per joule of shear "
                                          "energy they take")
+    superficial_breakage_rate: AreaPerEnergy = Field(
+        "0 m2/kWh", description="abrasion by Yahyaei et al. (2015)'s superficial breakage rate R, the share of a "
+                                "rock's mass worn off per kWh of energy it takes per m2 of its surface, e.g. "
+                                "\"8 m2/kWh\" (= 8 1/(kWh/m2); their pilot mills: 2 to 16): coarse rocks wear "
+                                "faster per joule (k_a = R rho d / 6); with abrasion_rate, the two add up")
     minimum_energy_ratio: float = Field(0.0, ge=0.0, lt=1.0, description="stressings below this share of a "
                                         "particle's fracture energy neither damage nor break it (0: all count)")
 
@@ -428,7 +434,7 @@ class Pbm(_Section):
         names = [c.name for c in self.components]
         if len(set(names)) != len(names):
             raise ValueError(f"pbm.components: names {names!r} must be distinct")
-        self._require("pbm", nonnegative=("abrasion_rate",), positive=("duration",))
+        self._require("pbm", nonnegative=("abrasion_rate", "superficial_breakage_rate"), positive=("duration",))
         return self
 
 

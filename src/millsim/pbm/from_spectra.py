@@ -7,7 +7,10 @@ Two routes (Tavares & Carvalho 2009; Carvalho & Tavares 2013; seed 000 section 2
   >= e, the energy split between the bodies by stiffness) give f_(i,l), the collisions per second of
   class-i rocks in specific-energy bin l; with N_i rocks of the class in the DEM, each is stressed
   f_(i,l) / N_i times a second. Its shear (tangential) specific power drives abrasion,
-  rate = k_a * W_shear,i (1/s, k_a in kg/J).
+  rate = k_a * W_shear,i (1/s, k_a in kg/J); or abrasion follows the superficial breakage rate R of
+  Yahyaei et al. (2015), rate = R W_total,i rho d_i / 6 (:func:`millsim.breakage.superficial_abrasion_rate`),
+  W_total,i all the specific power the class's rocks dissipate: R was measured against all the energy a
+  pilot mill gave its rocks, not its shear part.
 - **Sub-DEM particles** (bed capture): each collision between two bodies captures a bed of the hold-up
   between them. With the gap between the surfaces h(r) = r^2 / (2 R*) at distance r from the contact
   (1/R* = 1/R_1 + 1/R_2; R_2 infinite for the liner), particles of size x are caught where h < n_L x,
@@ -40,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from millsim._validation import InputError, require_nonnegative, require_positive, require_range
+from millsim.breakage.surface import superficial_abrasion_rate
 from millsim.pbm.grid import PbmGrid
 from millsim.pbm.stressing import Environment, Stressing, SurfaceBreakage
 
@@ -126,13 +130,15 @@ def check_spectra_cover(ds, grid: PbmGrid, what="the spectra"):
 
 def environment_from_spectra(ds, grid: PbmGrid, densities_kg_m3, capture: BedCapture = BedCapture(),
                              length_scale=1.0, abrasion_rate_kg_per_j=0.0, measure="normal",
-                             contacts=BED_CONTACTS, ball_diameter_m=None):
+                             contacts=BED_CONTACTS, ball_diameter_m=None, superficial_rate_m2_per_kwh=0.0):
     """Stressing of every class of ``grid`` by the mill whose DEM gave the spectra Dataset ``ds``.
 
     densities_kg_m3: one solid density per component. Returns an :class:`Environment` with one bed
     stressing per contact class that has collisions, the body stressing of DEM-size rocks, and their
     abrasion. ``ball_diameter_m``: the balls' (mass-mean) diameter for the capture radius; None: the
     mass-weighted mean of the spectra's ball size classes (their class centres).
+    ``superficial_rate_m2_per_kwh``: Yahyaei et al.'s R for the rocks' abrasion (in 1/(kWh/m2)), beside or
+    instead of ``abrasion_rate_kg_per_j``.
     """
     if "collision_count" not in ds or "sampled_s" not in ds.attrs:
         raise InputError("these are not collision spectra of a millsim run (no collision_count / sampled_s)")
@@ -142,6 +148,7 @@ def environment_from_spectra(ds, grid: PbmGrid, densities_kg_m3, capture: BedCap
     require_positive("density", dens)
     require_positive("length_scale", length_scale)
     require_nonnegative("abrasion_rate_kg_per_j", abrasion_rate_kg_per_j)
+    require_nonnegative("superficial_rate_m2_per_kwh", superficial_rate_m2_per_kwh)
     C, N, _ = grid.shape
     sub = ~grid.dem_size
     sub[-1] = False  # the sink is not stressed
@@ -177,7 +184,7 @@ def environment_from_spectra(ds, grid: PbmGrid, densities_kg_m3, capture: BedCap
     if np.any(grid.dem_size):
         check_spectra_cover(ds, grid)
         body, surface = _rock_bodies(ds, grid, dens, abrasion_rate_kg_per_j, measure,
-                                     1.0 - capture.rock_bed_energy_share)
+                                     1.0 - capture.rock_bed_energy_share, superficial_rate_m2_per_kwh)
         stressing.extend(body)
     source = dict(spectra_case=ds.attrs.get("case", ""), spectra_seed=ds.attrs.get("seed", ""),
                   sampled_s=float(ds.attrs["sampled_s"]), length_scale=float(length_scale),
@@ -185,9 +192,10 @@ def environment_from_spectra(ds, grid: PbmGrid, densities_kg_m3, capture: BedCap
     return Environment(tuple(stressing), surface, source)
 
 
-def _rock_bodies(ds, grid, dens, k_a, measure, energy_share=1.0):
+def _rock_bodies(ds, grid, dens, k_a, measure, energy_share=1.0, superficial_rate=0.0):
     """Body stressing and abrasion of the DEM-size classes, from the per-body spectra of the rocks, each
-    rock taking ``energy_share`` of its specific energy (the bed beside it the rest)."""
+    rock taking ``energy_share`` of its specific energy (the bed beside it the rest). Abrasion: k_a (kg/J)
+    times the shear power, plus the superficial breakage rate R (m2/kWh) times the total power."""
     C, N, _ = grid.shape
     low = ds["size_class_low_m"].values
     high = ds["size_class_high_m"].values
@@ -199,10 +207,11 @@ def _rock_bodies(ds, grid, dens, k_a, measure, energy_share=1.0):
     n_comp_spectra = holdup.shape[1]
     cum = ds["specific_cumulative_frequency"].sel(kind="rock", measure=measure)  # (class, size, comp, edges)
     shear = ds["specific_power_cumulative"].sel(kind="rock", measure="shear").values[..., 0]  # (size, comp) W/kg
+    total = ds["specific_power_cumulative"].sel(kind="rock", measure="total").values[..., 0]
     target = grid.size_index(np.clip(mid_mm, 0, grid.size_edges_mm[0]))
     rock_mass = np.zeros((mid_mm.size, C))
     mass = np.zeros((C, N))  # rock hold-up of each grid class in the DEM, kg
-    shear_w = np.zeros((C, N))  # shear power taken by it, W
+    worn = np.zeros((C, N))  # mass worn off it per second, kg/s
     for k in range(mid_mm.size):
         i = int(target[k])
         for c in range(min(C, n_comp_spectra)):
@@ -210,7 +219,10 @@ def _rock_bodies(ds, grid, dens, k_a, measure, energy_share=1.0):
                 rock_mass[k, c] = dens[c] * math.pi / 6.0 * (mid_mm[k] * 1e-3) ** 3
                 mass[c, i] += holdup[k, c]
                 if np.isfinite(shear[k, c]):
-                    shear_w[c, i] += shear[k, c] * holdup[k, c]
+                    worn[c, i] += k_a * shear[k, c] * holdup[k, c]
+                if superficial_rate > 0 and np.isfinite(total[k, c]):
+                    worn[c, i] += superficial_abrasion_rate(superficial_rate, total[k, c], mid_mm[k] * 1e-3,
+                                                            dens[c]) * holdup[k, c]
     out = []
     for contact in ("ball-rock", "rock-rock", "rock-liner", "rock-end"):
         if contact not in list(ds["contact_class"].values):
@@ -228,7 +240,7 @@ def _rock_bodies(ds, grid, dens, k_a, measure, energy_share=1.0):
         if np.any(rate > 0):
             out.append(Stressing("body", rate, np.broadcast_to(e_bin, rate.shape).copy(), f"{contact} impact"))
     with np.errstate(invalid="ignore", divide="ignore"):
-        surface = np.where(mass > 0, k_a * shear_w / np.where(mass > 0, mass, 1.0), 0.0)
+        surface = np.where(mass > 0, worn / np.where(mass > 0, mass, 1.0), 0.0)
     surface = _fill_empty_classes(surface[..., None], mass, grid.dem_size)[..., 0]
     return out, (SurfaceBreakage(surface) if np.any(surface > 0) else None)
 

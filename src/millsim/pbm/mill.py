@@ -115,7 +115,8 @@ def pbm_from_case(case, spectra):
                          p.rock_bed_energy_share)
     env = environment_from_spectra(spectra, grid, [c.density for c in p.components], capture,
                                    length_scale=case.mill.length / length, abrasion_rate_kg_per_j=p.abrasion_rate,
-                                   measure=p.energy_measure, ball_diameter_m=_mean_ball_diameter_m(case))
+                                   measure=p.energy_measure, ball_diameter_m=_mean_ball_diameter_m(case),
+                                   superficial_rate_m2_per_kwh=p.superficial_breakage_rate * 3.6e6)
     ops = build_operators(grid, ores_from_case(case), env, minimum_energy_ratio=p.minimum_energy_ratio)
     feed = discharge = None
     if p.mode == "continuous":
