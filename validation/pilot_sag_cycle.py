@@ -16,7 +16,6 @@ changed.
 
 import argparse
 import json
-import math
 import time
 from pathlib import Path
 
@@ -24,32 +23,11 @@ import numpy as np
 
 from millsim._validation import InputError
 from millsim.case import load_case
+from millsim.pbm import breakage_rate_features
 from millsim.pbm.cycle import GrindingCycle
 from millsim.run import PlainTextObserver
 
 HERE = Path(__file__).resolve().parent
-
-
-def shape_checks(sizes_mm, rates):
-    """The features of seed 000 Figure 8 (right) in the total apparent rate: (name, value, holds)."""
-    x = np.asarray(sizes_mm)
-    r = np.asarray(rates)
-    ok = np.isfinite(r) & (r > 0)
-
-    def peak(lo, hi):
-        sel = ok & (x >= lo) & (x <= hi)
-        return (float(x[sel][np.argmax(r[sel])]), float(r[sel].max())) if sel.any() else (math.nan, math.nan)
-
-    fines = float(np.nanmedian(r[ok & (x < 1.0)])) if np.any(ok & (x < 1.0)) else math.nan
-    x_mid, r_mid = peak(5.0, 30.0)
-    dip = ok & (x >= 30.0) & (x <= 60.0)
-    r_dip = float(r[dip].min()) if dip.any() else math.nan
-    top = ok & (x >= 100.0)
-    r_top = float(r[top].max()) if top.any() else math.nan
-    return [("fines (< 1 mm) below the 5-30 mm maximum", fines, fines < r_mid),
-            ("maximum between 5 and 30 mm at (mm)", x_mid, 5.0 <= x_mid <= 30.0),
-            ("dip between 30 and 60 mm below that maximum", r_dip, r_dip < r_mid),
-            ("rates rise again to the top size", r_top, r_top > r_dip)]
 
 
 def main():
@@ -100,12 +78,9 @@ def main():
     for k in range(x.size):
         print(f"{x[k]:10.3g} {rates['body'][k]:10.3g} {rates['bed'][k]:10.3g} {rates['surface'][k]:10.3g} "
               f"{total[k]:10.3g}")
-    checks = shape_checks(x, total)
+    checks = breakage_rate_features(x, rates["body"], rates["bed"], rates["surface"])
     for name, value, holds in checks:
         print(f"{'holds' if holds else 'FAILS'}: {name}: {value:.3g}")
-    coarse = x >= 100.0
-    surface_dominates = bool(np.all(rates["surface"][coarse] > rates["body"][coarse]))
-    print(f"{'holds' if surface_dominates else 'FAILS'}: surface breakage dominates above 100 mm")
     s = result.summary
     print(f"DEM runs {s['dem_runs']}, steady state {s['steady_state_reached']}, throughput "
           f"{s['throughput_t_per_h']:.3g} t/h, P80 {s['product_p80_mm']:.3g} mm, "
@@ -113,7 +88,7 @@ def main():
           f"wall {wall / 60:.1f} min")
     (args.output / "figure8_check.json").write_text(json.dumps(dict(
         sizes_mm=x.tolist(), rates_per_min={k: v.tolist() for k, v in rates.items()},
-        checks=[dict(name=n, value=v, holds=bool(h)) for n, v, h in checks], surface_dominates_coarse=surface_dominates,
+        checks=[dict(name=n, value=v, holds=bool(h)) for n, v, h in checks],
         wall_s=wall, quick=args.quick, approach=args.approach, changed=changed, summary=s), indent=2, default=str))
 
 

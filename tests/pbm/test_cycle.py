@@ -331,3 +331,24 @@ def test_the_superficial_breakage_rate_wears_coarse_rocks_faster_per_joule(cycle
         assert both.surface.rate[0, i] == pytest.approx(env.surface.rate[0, i] + sheared.surface.rate[0, i], rel=1e-12)
         checked += 1
     assert checked >= 2
+
+
+def test_the_feed_rate_that_keeps_a_dem_charge_holds_it_at_steady_state(cycle):
+    """The DEM-size steady mass is proportional to the feed rate: one rescaled rate gives the charge to 1e-9."""
+    from millsim.pbm import feed_rate_for_dem_charge
+
+    cyc, _, _ = cycle
+    ds = cyc.spectra_of_stage[0]
+    sag = load_case(SMALL_SAG)
+    for target_kg in (8.0, 16.0):
+        case, pb, w = feed_rate_for_dem_charge(sag, ds, target_kg)
+        held = (w.reshape(pb.grid.shape).sum(axis=(0, 2)) * pb.grid.dem_size).sum()
+        assert held == pytest.approx(target_kg, rel=1e-9)
+        assert np.abs(pb.derivative(w)).max() < 1e-10 * case.feed.rate
+    low, _, _ = feed_rate_for_dem_charge(sag, ds, 8.0)
+    high, _, _ = feed_rate_for_dem_charge(sag, ds, 16.0)
+    assert high.feed.rate / low.feed.rate == pytest.approx(2.0, rel=1e-9)
+    with pytest.raises(InputError, match="continuous"):
+        feed_rate_for_dem_charge(sag.with_overrides({"pbm.mode": "batch"}), ds, 12.0)
+    with pytest.raises(InputError, match="dem_size_kg"):
+        feed_rate_for_dem_charge(sag, ds, -1.0)

@@ -70,3 +70,25 @@ def test_lab_mill_power_is_insensitive_to_contact_stiffness():
         power[factor] = run_case(base.with_overrides(modulus)).summary.net_power_w
     assert power[0.5] == pytest.approx(power[1.0], rel=0.05)
     assert power[2.0] == pytest.approx(power[1.0], rel=0.05)
+
+
+def test_the_pilot_sag_mill_at_its_filling_has_figure_8s_breakage_rates():
+    """Seed 000 Figure 8 (right) for the pilot SAG mill at its stated 15 % ore: with a 3 % minimum stressing energy
+    and Yahyaei et al.'s superficial breakage rate of 8 per kWh/m2 (their pilot mills: 2 to 16), the steady state
+    at the feed rate that holds the DEM's own charge has rates low for fines, a maximum between 5 and 30 mm, a dip
+    between 30 and 60 mm, a rise to the top size and surface breakage above body breakage at the top (one DEM run
+    of 6.8 s, as ``validation/pilot_figure8_map.py`` on a quick cycle's first run)."""
+    from millsim.case import load_case
+    from millsim.pbm import breakage_rate_features, feed_rate_for_dem_charge
+    from millsim.run import run_case
+
+    case = load_case(ROOT / "examples" / "pilot_sag_seed000.toml").with_overrides(
+        {"run.vtk_every": "0 s", "run.simulated": "6 s", "run.warmup": "3 s"})
+    assert case.pbm.minimum_energy_ratio == 0.03 and case.pbm.superficial_breakage_rate * 3.6e6 == pytest.approx(8.0)
+    spectra = run_case(case).spectra
+    charge_kg = float(spectra.holdup_kg.sel(kind="rock").sum()) * case.mill.length / case.simulated_length()
+    _, pb, w = feed_rate_for_dem_charge(case, spectra, charge_kg)
+    x = pb.grid.representative_size_mm[:-1]
+    rates = {k: v[0, :-1] for k, v in pb.apparent_breakage_rates(w).items()}
+    features = breakage_rate_features(x, rates["body"], rates["bed"], rates["surface"])
+    assert [(name, holds) for name, _, holds in features] == [(name, True) for name, _, _ in features]

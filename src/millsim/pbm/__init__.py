@@ -8,7 +8,9 @@
   :func:`grate_slurry_holdup`;
 - the model: :class:`Feed`, :class:`PopulationBalance`, :class:`PbmTrajectory`;
 - from a DEM run: :func:`environment_from_spectra`, :class:`BedCapture`; a case's [pbm] section:
-  :func:`pbm_from_case`, :func:`run_pbm` -> :class:`PbmResult` (``to_folder``).
+  :func:`pbm_from_case`, :func:`run_pbm` -> :class:`PbmResult` (``to_folder``); the throughput that keeps a
+  DEM charge: :func:`feed_rate_for_dem_charge`; the features of the apparent breakage rates:
+  :func:`breakage_rate_features`.
 """
 
 from millsim.pbm.discharge import (GrateDischarge, fit_grate_discharge, grate_classification, grate_slurry_flow,
@@ -17,8 +19,8 @@ from millsim.pbm.from_spectra import BedCapture, environment_from_spectra
 from millsim.pbm.grid import PbmGrid, sqrt2_size_edges_mm
 from millsim.pbm.model import Feed, PbmTrajectory, PopulationBalance
 from millsim.pbm.operators import OreBreakage, Operators, build_operators
-from millsim.pbm.result import PbmResult
+from millsim.pbm.result import PbmResult, breakage_rate_features
 from millsim.pbm.stressing import Environment, Stressing, SurfaceBreakage
-from millsim.pbm.mill import pbm_from_case, run_pbm  # noqa: E402  (builds on all of the above)
+from millsim.pbm.mill import feed_rate_for_dem_charge, pbm_from_case, run_pbm  # noqa: E402  (builds on all of the above)
 
 __all__ = [name for name in dir() if not name.startswith("_")]

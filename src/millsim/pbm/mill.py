@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from millsim._validation import InputError
+from millsim._validation import InputError, require_positive
 from millsim.breakage.ores import load_ore
 from millsim.pbm.discharge import GrateDischarge
 from millsim.pbm.from_spectra import BedCapture, environment_from_spectra
@@ -124,6 +124,47 @@ def pbm_from_case(case, spectra):
         feed = Feed(case.feed.rate, tuple(c.share for c in p.components), np.tile(fr, (grid.n_components, 1)))
         discharge = grate_discharge_from_case(case)
     return PopulationBalance(ops, feed, discharge)
+
+
+def feed_rate_for_dem_charge(case, spectra, dem_size_kg):
+    """The case with the feed rate whose steady state holds ``dem_size_kg`` of DEM-size rock, and that steady state.
+
+    Returns (case, population balance, steady hold-up). The DEM-size classes lie above the grate (never
+    discharged) and are fed by the feed and by coarser DEM-size classes at rates per kilogram that do not depend
+    on the hold-up, so their steady mass is proportional to the feed rate: one steady state at the case's rate
+    gives the rate for ``dem_size_kg``. The feed's water is scaled with its solids (the same % solids). This is
+    the throughput that keeps a given filling (of the DEM run that gave ``spectra``) at steady state.
+    """
+    require_positive("dem_size_kg", dem_size_kg)
+    if case.pbm is None or case.pbm.mode != "continuous":
+        raise InputError("the feed rate for a charge needs a continuous mill: set pbm.mode = \"continuous\" with "
+                         "[feed] and [grate]")
+    def at(factor):
+        feed = {"feed.rate": f"{case.feed.rate * factor!r} kg/s"}
+        if case.feed.water is not None:
+            feed["feed.water"] = f"{case.feed.water * factor!r} m3/s"
+        return case.with_overrides(feed)
+
+    pb = pbm_from_case(case, spectra)
+    if not np.any(pb.grid.dem_size):
+        raise InputError("the case has no DEM-size classes (pbm.top_size above the grate aperture): nothing holds "
+                         "a DEM charge")
+    trial = 1.0
+    for _ in range(8):  # where the beds cannot break the case's feed, a tenth of it first
+        try:
+            w = pbm_from_case(at(trial), spectra).steady_state()
+            break
+        except InputError as err:
+            if "grows without bound" not in str(err):
+                raise
+            trial /= 10.0
+    else:
+        raise InputError("no steady state even at 1e-8 of the case's feed rate: the beds cannot break the feed")
+    held = float((w.reshape(pb.grid.shape).sum(axis=(0, 2)) * pb.grid.dem_size).sum())
+    scale = trial * dem_size_kg / held
+    scaled = at(scale)
+    pb = pbm_from_case(scaled, spectra)
+    return scaled, pb, pb.steady_state(w_bed_guess_kg=pb.bed_mass(w) * scale / trial)
 
 
 def grate_discharge_from_case(case):

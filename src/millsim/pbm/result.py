@@ -32,6 +32,41 @@ def passing_size_mm(upper_mm, lower_mm, mass, fraction=0.8):
     return math.nan
 
 
+def breakage_rate_features(sizes_mm, body, bed, surface):
+    """The features of a SAG mill's apparent breakage rates against size, as (name, value, holds) triples.
+
+    Seed 000 (Tavares & Carvalho, Figure 8 right) describes them, as the JK breakage-rate function's knots do
+    (Napier-Munn et al. 1996): rates low for fines (the median below 1 mm under the maximum), the largest rate
+    below 60 mm at a size between 5 and 30 mm, a dip between 30 and 60 mm below the largest rate between 5 and 30 mm, rates rising again to the top size (the largest at
+    or above 100 mm over the dip), and surface breakage above body breakage for every class at or above 100 mm.
+    ``body``, ``bed``, ``surface``: rates by mechanism (any one unit), classes with no finite positive total skipped.
+    """
+    x = np.asarray(sizes_mm, float)
+    body, bed, surface = (np.nan_to_num(np.asarray(v, float)) for v in (body, bed, surface))
+    r = body + bed + surface
+    ok = np.isfinite(r) & (r > 0)
+
+    def peak(lo, hi):
+        sel = ok & (x >= lo) & (x <= hi)
+        return (float(x[sel][np.argmax(r[sel])]), float(r[sel].max())) if sel.any() else (math.nan, math.nan)
+
+    fines = float(np.median(r[ok & (x < 1.0)])) if np.any(ok & (x < 1.0)) else math.nan
+    x_mid = peak(0.0, 60.0)[0]
+    r_mid = peak(5.0, 30.0)[1]
+    dip = ok & (x >= 30.0) & (x <= 60.0)
+    r_dip = float(r[dip].min()) if dip.any() else math.nan
+    top = ok & (x >= 100.0)
+    r_top = float(r[top].max()) if top.any() else math.nan
+    coarse = ok & (x >= 100.0)
+    surface_share = float((surface[coarse] / r[coarse]).min()) if coarse.any() else math.nan
+    return [("fines (< 1 mm) below the 5-30 mm maximum", fines, bool(fines < r_mid)),
+            ("maximum below 60 mm between 5 and 30 mm, at (mm)", x_mid, bool(5.0 <= x_mid <= 30.0)),
+            ("dip between 30 and 60 mm below that maximum", r_dip, bool(r_dip < r_mid)),
+            ("rates rise again to the top size", r_top, bool(r_top > r_dip)),
+            ("surface breakage dominates above 100 mm (its smallest share)", surface_share,
+             bool(coarse.any() and np.all(surface[coarse] > body[coarse])))]
+
+
 def _plain(value):
     """JSON-ready: numpy scalars to Python numbers, NaN to None (lists element by element)."""
     if isinstance(value, (list, tuple)):
