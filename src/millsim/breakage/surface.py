@@ -1,4 +1,4 @@
-"""Surface breakage (abrasion): mass lost from a particle's surface under shear (tangential) energy.
+"""Surface breakage (abrasion): mass lost from a particle's surface under the energy it takes.
 
 Three conventions are offered:
 
@@ -12,7 +12,7 @@ Three conventions are offered:
 - the JK tumbling parameter t_a = t10 / 10, where t10 is the % passing one tenth of the initial size
   after the standard 10 min tumbling of -55+38 mm particles (Napier-Munn et al. 1996, sec. 4.3.4).
 
-In both, the JK convention places the abraded material below one tenth of the parent size; here it
+In all three, the JK convention places the abraded material below one tenth of the parent size; here it
 is spread over that range by a Gaudin-Schuhmann distribution P(x) = (x / (d/10))^m (m = 1 by default).
 The worn parent itself shrinks: in a size-class model it leaves its class across the lower edge
 (:func:`abrasion_shrinkage_rate`; notes/models.md 2.4, the moving boundary).
@@ -65,10 +65,10 @@ def superficial_abrasion_rate(superficial_rate_m2_per_kwh, specific_power_w_per_
     E_ss (energy per surface area, kWh/m2): dm / m = R dE_ss. For a sphere of diameter d taking the power
     P per kilogram, dE_ss / dt = P m / (pi d^2) and m / (pi d^2) = rho d / 6, so
 
-        a = R P rho d / 6     (R in m2/J here: R[1/(kWh/m2)] / 3.6e6),
+        a = R P rho d / (6 * 3.6e6 J/kWh),
 
-    the mass worn off per joule k_a = R rho d / 6 growing with the rock's size. R in m2/kWh (= 1/(kWh/m2)),
-    P in W/kg, d in m, rho in kg/m3.
+    the mass worn off per joule, k_a = R rho d / (6 * 3.6e6), growing with the rock's size. R in m2/kWh
+    (= 1/(kWh/m2)), P in W/kg, d in m, rho in kg/m3.
     """
     require_nonnegative("superficial_rate_m2_per_kwh", superficial_rate_m2_per_kwh)
     require_nonnegative("specific_power_w_per_kg", specific_power_w_per_kg)

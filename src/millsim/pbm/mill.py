@@ -139,6 +139,7 @@ def feed_rate_for_dem_charge(case, spectra, dem_size_kg):
     if case.pbm is None or case.pbm.mode != "continuous":
         raise InputError("the feed rate for a charge needs a continuous mill: set pbm.mode = \"continuous\" with "
                          "[feed] and [grate]")
+
     def at(factor):
         feed = {"feed.rate": f"{case.feed.rate * factor!r} kg/s"}
         if case.feed.water is not None:
