@@ -3,8 +3,8 @@ minutes on 2 cores on 2026-12-17; VALIDATION.md gives each test's time and the m
 
 Each test runs what VALIDATION.md reports and asserts the tolerance stated there: the drum-slice bench
 cases on the bench's own schedule against LIGGGHTS 3.8's powers (../shared/bench/README.md), the example
-mills against Morrell's C-model (the SAG mills over 2 s after their warm-up), and the power's insensitivity
-to contact stiffness.
+mills against Morrell's C-model (the SAG mills over 2 s after their warm-up), the power's insensitivity
+to contact stiffness, and the pilot SAG mill's apparent breakage rates against seed 000's Figure 8.
 """
 
 import json
