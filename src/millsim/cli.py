@@ -322,6 +322,11 @@ def _print_pbm(result, output):
             ("steady state", "n/a (batch)" if s["steady_state_reached"] is None
              else ("reached" if s["steady_state_reached"] else "not reached")),
             ("results", str(output))]
+    if s.get("breakage_rate_features"):  # AG/SAG mills: the apparent breakage rates against seed 000's Figure 8
+        features = s["breakage_rate_features"]
+        failing = [f["feature"] for f in features if not f["holds"]]
+        rows.insert(-1, ("Figure 8's rate features", f"{len(features) - len(failing)} of {len(features)} hold"
+                         + (f" (not: {'; '.join(failing)})" if failing else "")))
     for label, value in rows:
         table.add_row(label, value)
     console.print(table)

@@ -34,6 +34,7 @@ def test_batch_grinding_conserves_mass_and_gets_finer(grinding):
     passing = np.cumsum(sizes[:, ::-1], axis=1)[:, ::-1] / sizes.sum(axis=1, keepdims=True)
     assert np.all(np.diff(passing[:, 1:], axis=0) > 0)  # finer at every sieve, at every step in time
     assert np.all(np.diff(s["p80_mm_by_time"]) < 0)
+    assert "breakage_rate_features" not in s  # Figure 8's features are those of AG/SAG mills (DEM-size rock)
     # the charge: the ball bed's voids (40 % of 30 % of the mill) filled by an ore bed of 40 % porosity
     charge_kg = 0.3 * (math.pi * 0.15**2 * 0.3) * 0.4 * 0.6 * 2700.0
     assert s["holdup_kg"] == pytest.approx(charge_kg, rel=1e-10)  # a batch keeps its charge

@@ -7,6 +7,7 @@ import pytest
 
 from millsim._validation import InputError
 from millsim.case import default_grinding_case_text, load_case
+from millsim.pbm import breakage_rate_features
 from millsim.pbm.cycle import GrindingCycle, rock_mass_by_class
 
 SMALL_SAG = """
@@ -117,6 +118,9 @@ def test_a_new_dem_charge_follows_the_hold_up(cycle):
     summary = json.loads((out / "pbm_summary.json").read_text())
     assert summary["dem_runs"] == 2 and len(summary["cycle"]) == 2
     assert summary["throughput_t_per_h"] > 0 and summary["specific_energy_kwh_per_t"] > 0
+    features = summary["breakage_rate_features"]  # Figure 8's five, read off the final rates
+    assert [f["feature"] for f in features] == [name for name, _, _ in breakage_rate_features(
+        [1.0, 10.0], [0.0, 0.0], [1.0, 1.0], [0.0, 0.0])] and all(isinstance(f["holds"], bool) for f in features)
     np.testing.assert_allclose(rock_mass_by_class(cyc.mill_run, grid, cyc.length_scale), second)
 
 
@@ -352,3 +356,13 @@ def test_the_feed_rate_that_keeps_a_dem_charge_holds_it_at_steady_state(cycle):
         feed_rate_for_dem_charge(sag.with_overrides({"pbm.mode": "batch"}), ds, 12.0)
     with pytest.raises(InputError, match="dem_size_kg"):
         feed_rate_for_dem_charge(sag, ds, -1.0)
+
+
+def test_the_cycles_table_says_how_many_of_figure_8s_features_hold(cycle, capsys):
+    from millsim.cli import _print_pbm
+
+    _, result, out = cycle
+    _print_pbm(result, out)
+    text = " ".join(capsys.readouterr().out.split())  # the table's wrapping undone
+    held = sum(f["holds"] for f in result.summary["breakage_rate_features"])
+    assert f"{held} of 5 hold" in text

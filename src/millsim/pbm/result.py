@@ -71,6 +71,8 @@ def _plain(value):
     """JSON-ready: numpy scalars to Python numbers, NaN to None (lists element by element)."""
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
@@ -144,6 +146,13 @@ class PbmResult:
                                                 float(net_power_w) * out["duration_s"] / 3.6e6 / mass_t)
         out["p80_mm_by_time"] = [passing_size_mm(up, lo, h.sum(axis=(0, 2))) for h in traj.holdup_kg]
         rates = pb.apparent_breakage_rates(final.ravel())
+        if np.any(g.dem_size):  # an AG/SAG mill: its rates (1/min, mass-weighted over components) against Figure 8
+            held = final.sum(axis=2)[:, :-1]  # (C, N - 1), the sink left out
+            weight = held / np.where(held.sum(axis=0) > 0, held.sum(axis=0), 1.0)
+            by_size = {k: (np.nan_to_num(v[:, :-1]) * weight).sum(axis=0) * 60.0 for k, v in rates.items()}
+            out["breakage_rate_features"] = [
+                dict(feature=name, value=value, holds=holds) for name, value, holds in breakage_rate_features(
+                    g.representative_size_mm[:-1], by_size["body"], by_size["bed"], by_size["surface"])]
         return cls(case, traj, {k: _plain(v) for k, v in out.items()}, rates, steady, dict(source or {}))
 
     # ------------------------------------------------------------------ files
