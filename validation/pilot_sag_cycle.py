@@ -8,8 +8,10 @@ Seed 000 (Tavares & Carvalho, Figure 8 right) describes the shape: low rates for
 rocks. This script runs `examples/pilot_sag_seed000.toml` through the cycle and prints the rates by
 mechanism with each of those features checked; the results folder gets the usual population-balance
 files and the cycle's DEM runs. ``--quick`` shortens each DEM run (3 s, a revolution and a bit, recorded
-after a 3 s warm-up; a cycle of 5-6 DEM runs then takes 4-8 minutes on 2 cores); the default keeps the case's 10 s.
-``--approach steady`` solves the steady state after each DEM run (GrindingCycle's module doc). ``--set``
+after a 3 s warm-up; 1-2 minutes a DEM run on 2 cores), but its spectra are noisy enough to hide how the
+steady state moves with the charge; the default keeps the case's 10 s (about 6 minutes a DEM run; the example
+reaches its steady state in 3, 14 minutes). ``--approach steady`` solves the steady state after each DEM run
+(GrindingCycle's module doc). ``--set``
 changes a field of the case as an override (``--set pbm.minimum_energy_ratio=0.03``); the script prints what it
 changed.
 """
@@ -23,6 +25,7 @@ import numpy as np
 
 from millsim._validation import InputError
 from millsim.case import load_case
+from millsim.io.atomic import write_text_atomic
 from millsim.pbm import breakage_rate_features
 from millsim.pbm.cycle import GrindingCycle
 from millsim.run import PlainTextObserver
@@ -86,7 +89,7 @@ def main():
           f"{s['throughput_t_per_h']:.3g} t/h, P80 {s['product_p80_mm']:.3g} mm, "
           f"{s['specific_energy_kwh_per_t']:.3g} kWh/t, mass balance {s['mass_balance_relative_error']:.1e}; "
           f"wall {wall / 60:.1f} min")
-    (args.output / "figure8_check.json").write_text(json.dumps(dict(
+    write_text_atomic(args.output / "figure8_check.json", json.dumps(dict(
         sizes_mm=x.tolist(), rates_per_min={k: v.tolist() for k, v in rates.items()},
         checks=[dict(name=n, value=v, holds=bool(h)) for n, v, h in checks],
         wall_s=wall, quick=args.quick, approach=args.approach, changed=changed, summary=s), indent=2, default=str))
