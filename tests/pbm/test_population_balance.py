@@ -8,6 +8,7 @@ from scipy.linalg import expm
 from millsim._validation import InputError
 from millsim.breakage import FractureEnergyDistribution, appearance_function
 from millsim.pbm import (
+    BedsOverloaded,
     Environment,
     Feed,
     GrateDischarge,
@@ -162,5 +163,5 @@ def test_a_feed_beyond_what_the_beds_can_break_has_no_steady_state():
     top = np.eye(1, N)  # all feed in the top class, far above the grate
     grate = GrateDischarge(0.05, 0.1, 1.0)
     assert PopulationBalance(ops, Feed(0.005, (1.0,), top), grate).steady_state().sum() > 0
-    with pytest.raises(InputError, match="grows without bound"):
+    with pytest.raises(BedsOverloaded, match="grows without bound"):
         PopulationBalance(ops, Feed(0.02, (1.0,), top), grate).steady_state()

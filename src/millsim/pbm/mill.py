@@ -15,7 +15,7 @@ from millsim.breakage.ores import load_ore
 from millsim.pbm.discharge import GrateDischarge
 from millsim.pbm.from_spectra import BedCapture, environment_from_spectra
 from millsim.pbm.grid import PbmGrid, sqrt2_size_edges_mm
-from millsim.pbm.model import Feed, PopulationBalance
+from millsim.pbm.model import BedsOverloaded, Feed, PopulationBalance
 from millsim.pbm.operators import OreBreakage, build_operators
 from millsim.pbm.result import PbmResult
 
@@ -155,9 +155,7 @@ def feed_rate_for_dem_charge(case, spectra, dem_size_kg):
         try:
             w = pbm_from_case(at(trial), spectra).steady_state()
             break
-        except InputError as err:
-            if "grows without bound" not in str(err):
-                raise
+        except BedsOverloaded:
             trial /= 10.0
     else:
         raise InputError("no steady state even at 1e-8 of the case's feed rate: the beds cannot break the feed")

@@ -33,6 +33,10 @@ from millsim.pbm.grid import PbmGrid
 from millsim.pbm.operators import Operators
 
 
+class BedsOverloaded(InputError):
+    """No steady state: the captured beds cannot break the sub-DEM material fed (its hold-up grows without bound)."""
+
+
 @dataclass(frozen=True)
 class Feed:
     """Fresh feed: total solids rate (kg/s), each component's share, and each component's size distribution.
@@ -265,8 +269,8 @@ class PopulationBalance:
                 break
             x = x_new
         if hi == math.inf:
-            raise InputError(f"no steady state: the sub-DEM hold-up grows without bound ({x:.3g} kg and rising): the "
-                             "captured beds cannot break what is fed; lower the feed rate")
+            raise BedsOverloaded(f"no steady state: the sub-DEM hold-up grows without bound ({x:.3g} kg and rising): the "
+                                 "captured beds cannot break what is fed; lower the feed rate")
         raise RuntimeError(f"the steady state did not converge in {max_iter} steps of the sub-DEM hold-up")
 
     # ------------------------------------------------------------------ reports
