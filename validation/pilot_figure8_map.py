@@ -69,7 +69,7 @@ def main():
         except InputError as err:
             row["error"] = str(err)
             rows.append(row)
-            print(f"{ratio:6g} {k_a:9.2g} {r_s:8g}  no steady state: {err}")
+            print(f"{ratio:6g} {k_a:9.2g} {r_s:8g}  {err}")
             continue
         g = pb.grid
         by_size = w.reshape(g.shape).sum(axis=(0, 2))

@@ -87,6 +87,11 @@ def test_bad_pbm_input_names_the_field(grinding):
     feed = '\n[feed]\nrate = "0.1 t/h"\nsizes = ["4 mm", "2 mm"]\npassing = [90.0, 10.0]\n'
     with pytest.raises(InputError, match="100 %"):
         load_case(text + feed)
+    for field, value in (("pbm.superficial_breakage_rate", "-2 m2/kWh"), ("pbm.abrasion_rate", "-1e-6 kg/J")):
+        with pytest.raises(InputError, match=rf"{field.replace('.', r'[.]')} = .* must be >= 0"):
+            case.with_overrides({field: value})
+    with pytest.raises(InputError, match="wrong dimension"):
+        case.with_overrides({"pbm.superficial_breakage_rate": "8 kg/J"})
     with pytest.raises(InputError, match="not in the library"):
         run_pbm(case.with_overrides({"pbm.components.0.ore": "unobtainium"}), run.spectra)
     other = run.spectra.copy()

@@ -146,8 +146,8 @@ def feed_rate_for_dem_charge(case, spectra, dem_size_kg):
             feed["feed.water"] = f"{case.feed.water * factor!r} m3/s"
         return case.with_overrides(feed)
 
-    pb = pbm_from_case(case, spectra)
-    if not np.any(pb.grid.dem_size):
+    grid = grid_from_case(case)
+    if not np.any(grid.dem_size):
         raise InputError("the case has no DEM-size classes (pbm.top_size above the grate aperture): nothing holds "
                          "a DEM charge")
     trial = 1.0
@@ -159,7 +159,7 @@ def feed_rate_for_dem_charge(case, spectra, dem_size_kg):
             trial /= 10.0
     else:
         raise InputError("no steady state even at 1e-8 of the case's feed rate: the beds cannot break the feed")
-    held = float((w.reshape(pb.grid.shape).sum(axis=(0, 2)) * pb.grid.dem_size).sum())
+    held = float((w.reshape(grid.shape).sum(axis=(0, 2)) * grid.dem_size).sum())
     scale = trial * dem_size_kg / held
     scaled = at(scale)
     pb = pbm_from_case(scaled, spectra)
