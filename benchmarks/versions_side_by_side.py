@@ -9,7 +9,8 @@ bit for bit the same when the change should not move a number, which the script 
     python benchmarks/versions_side_by_side.py OLD_CHECKOUT NEW_CHECKOUT --case SAG --rounds 12 --window 0.01
 
 Each checkout is a repository root (its ``src/millsim`` and ``benchmarks/drum_slice.py`` are used). Prints the
-ns per particle-step of each window and the medians. The first run compiles both copies (minutes).
+ns per particle-step of each window and the medians; with ``--profile`` the windows run with the step loop's
+per-kernel timers and each kernel's medians are printed too. The first run compiles both copies (minutes).
 
 The copy built second runs slower by a few per cent whatever it is (on this 2-core machine, case S, the same
 code as both: 3.5 % on the medians, up to 15 % in late windows): run both orders and take
@@ -55,6 +56,8 @@ def main(argv=None):
     ap.add_argument("--window", type=float, default=0.01, help="each timed window (s of simulated time)")
     ap.add_argument("--rounds", type=int, default=12)
     ap.add_argument("--work", help="folder for the two copies (kept: their compiled kernels are cached there)")
+    ap.add_argument("--profile", action="store_true",
+                    help="run the windows with the step loop's per-kernel timers and print each kernel's medians")
     args = ap.parse_args(argv)
     work = Path(args.work or tempfile.mkdtemp(prefix="millsim-versions-"))
     work.mkdir(parents=True, exist_ok=True)
@@ -79,15 +82,24 @@ def main(argv=None):
               flush=True)
     n = len(sims["millsim_a"].state)
     ns = {name: [] for name in sims}
+    split = {name: [] for name in sims}
     for r in range(args.rounds):
         for name in (("millsim_a", "millsim_b") if r % 2 == 0 else ("millsim_b", "millsim_a")):
             sim = sims[name]
             s0, t0 = sim.step, time.perf_counter()
+            before = sim.kernel_profile()
+            sim.profile = args.profile
             sim.run(duration=args.window)
-            ns[name].append((time.perf_counter() - t0) / ((sim.step - s0) * n) * 1e9)
+            sim.profile = False
+            per = 1e9 / ((sim.step - s0) * n)
+            ns[name].append((time.perf_counter() - t0) * per)
+            split[name].append({k: (v - before[k]) * per for k, v in sim.kernel_profile().items()})
         print(f"round {r}: a {ns['millsim_a'][-1]:.2f}, b {ns['millsim_b'][-1]:.2f} ns per particle-step", flush=True)
     for name, v in ns.items():
         print(f"{name}: median {np.median(v):.2f}, least {min(v):.2f} ns per particle-step")
+        if args.profile:
+            kernels = ", ".join(f"{k} {np.median([w[k] for w in split[name]]):.2f}" for k in split[name][0])
+            print(f"  per kernel (medians, ns per particle-step): {kernels}")
     a, b = sims["millsim_a"].state, sims["millsim_b"].state
     same = np.array_equal(a.position, b.position) and np.array_equal(a.velocity, b.velocity)
     print(f"positions and velocities bit for bit the same: {same} (largest position difference "
