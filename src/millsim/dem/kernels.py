@@ -55,14 +55,10 @@ from millsim.dem.layout import (
 )
 from millsim.dem.pool import pool_give, pool_take
 
-# the contact laws may fuse a multiply and an add into one instruction (LLVM's "contract"): the pair kernel runs
-# some 5 % faster and its forces move by round-off (1e-14 relative) from the separately rounded products; nothing
-# else of fastmath is allowed (NaN and infinities must stay what they are for the step loop's NaN test)
-CONTACT_FASTMATH = {"contract"}
 INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each keeps its own largest displacement)
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath=CONTACT_FASTMATH)
+@njit(cache=True, parallel=True, error_model="numpy")
 def pair_forces(particles, pairs, contact, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
@@ -358,7 +354,7 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box,
 
 # compiled without Numba's reference counting (it allocates nothing): with it, each array passed on to a helper
 # and each view counts its references with atomic adds, per near particle
-@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTACT_FASTMATH)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb,
                                wtb, ended_rows, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, slot_used,
                                near_t, near_feat, near_p, near_d2):
