@@ -292,6 +292,43 @@ def test_the_rebuilds_triangle_lists_give_the_grid_searchs_contacts_bit_for_bit(
     assert a.wall_work[0] == b.wall_work[0]
 
 
+def test_the_triangle_lists_kept_from_one_pass_are_the_lists_made_again():
+    """The rebuild makes each near particle's triangle lists once and keeps them in scratch; a chunk whose lists
+    outgrow it makes them again. With no scratch at all (every chunk makes its lists twice) the lists are the
+    same, entry for entry, for spheres of ten sizes on a turning lifter liner."""
+    from millsim.dem.detection import mesh_triangle_lists
+
+    sim = _spheres_on_a_lifter_liner(np.geomspace(0.004, 0.04, 10))
+    st, walls, near = sim.state, sim.model.walls, sim._wall_contacts.near
+    args = (st.position, st.radius, sim.skin, near, walls, sim._wall_kin, True, 0.0, 0.2, True)
+    once = mesh_triangle_lists(*args)
+    twice = mesh_triangle_lists(*args, 0)
+    assert once[2].sum() == near.size and once[1].size >= 5 * near.size  # every near sphere has its list
+    for a, b in zip(once, twice):
+        assert np.array_equal(a, b)
+    assert np.array_equal(once[1], sim._wall_contacts.list_triangles)
+
+
+def test_the_near_wall_test_from_the_list_grid_finds_the_particles_the_grid_search_finds():
+    """The near-wall test asks of each sphere in a mesh's annulus whether some triangle comes within its radius
+    plus the skin; one cell of the mesh's list grid answers as the cells of the coarsest grid do: 4000 spheres of
+    4 to 40 mm scattered over the annulus of a turned lifter liner, the same particles near, and about half of
+    them."""
+    from millsim.dem.detection import near_wall_particles
+
+    sim = _spheres_on_a_lifter_liner(np.geomspace(0.004, 0.04, 10))
+    rng = np.random.default_rng(11)
+    n = 4000
+    rho, phi = rng.uniform(0.3, 0.42, n), rng.uniform(0.0, 2 * np.pi, n)
+    pos = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), rng.uniform(0.0, 0.2, n)])
+    radius = rng.uniform(0.004, 0.04, n)
+    args = (pos, radius, sim.skin, sim.model.walls, sim._wall_kin)
+    by_cells = near_wall_particles(*args, False)
+    by_list = near_wall_particles(*args, True)
+    assert np.array_equal(by_cells, by_list)
+    assert 0.3 * n < by_list.size < 0.9 * n
+
+
 def test_convex_mesh_edge_is_one_contact():
     # a box corner edge: two faces at 90 degrees meeting along the x axis at y = z = 0
     verts = np.array([[-0.05, 0, 0], [0.05, 0, 0], [0.05, -0.05, 0], [-0.05, -0.05, 0],

@@ -103,15 +103,16 @@ def test_bad_pbm_input_names_the_field(grinding):
 def test_a_continuous_ball_mill_approaches_its_steady_state_and_discharges_its_feed(grinding):
     case, run, _ = grinding
     text = default_grinding_case_text().replace('mode = "batch"', 'mode = "continuous"').replace(
-        'duration = "10 min"', 'duration = "6 h"')
+        'duration = "10 min"', 'duration = "48 h"')
     text += ('\n[feed]\nrate = "0.005 t/h"\nsizes = ["4 mm", "2 mm", "0.5 mm"]\npassing = [100.0, 50.0, 10.0]\n'
              '\n[grate]\naperture = "1 mm"\nfine_size = "0.1 mm"\nmax_discharge_rate = "0.01 1/s"\n')
     continuous = load_case(text).with_overrides({k: v for k, v in QUICK.items() if k.startswith("run.")})
     result = run_pbm(continuous, run.spectra, net_power_w=run.summary.net_power_kw * 1e3)
     s = result.summary
     assert s["mass_balance_relative_error"] < 1e-10
-    # damage makes the approach slow (hours of mill time on the short DEM run's spectra): after 6 h the mill
-    # holds within 2 % of the direct steady state and discharges what it is fed to 1 %
+    # damage makes the approach slow: on the short DEM run's spectra the hold-up's gap to the steady state falls by
+    # e in hours of mill time (8.4 h on the spectra of one round-off change in the DEM, where 6 h left it 9.6 % short),
+    # so after 48 h the mill holds within 2 % of the direct steady state and discharges what it is fed to 1 %
     assert s["holdup_kg"] == pytest.approx(s["steady_holdup_kg"], rel=0.02)
     assert s["throughput_t_per_h"] == pytest.approx(0.005, rel=0.01)
     assert s["specific_energy_kwh_per_t"] == pytest.approx(run.summary.net_power_kw / s["throughput_t_per_h"],

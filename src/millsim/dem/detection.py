@@ -44,6 +44,7 @@ from millsim.dem.registry import WALL_CYLINDER, WALL_MESH, WALL_PLANE
 MAX_WALL_CANDIDATES = 16  # wall contacts one sphere can have at once
 MAX_CELL_TRIANGLES = 32  # triangles of one mesh cell within reach of one sphere
 MAX_LISTED_TRIANGLES = 256  # a sphere's triangle list for one mesh; a longer one is not kept (the grid is searched)
+LIST_ROOM = 32  # scratch room per near particle and mesh while the lists are made; a chunk needing more lists twice
 SMOOTH_FACET_COS = math.cos(math.radians(15.0))  # facets whose normals differ by less act as one smooth surface
 
 
@@ -380,11 +381,14 @@ def _cell_triangle_within(bx, by, bz, reach, cell, base, mesh_tri, grid_start, g
 
 
 @njit(cache=True)
-def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, grid_tris):
+def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, grid_tris, list_grid=False):
     """Whether some triangle of a mesh, at its current angle, comes closer than ``reach`` to the point p.
 
     Scans the grid cells that the ball of radius ``reach`` about p overlaps, its own cell first: a triangle
-    is listed in every cell it passes through, so the cell holding its closest point to p is among them.
+    is listed in every cell it passes through, so the cell holding its closest point to p is among them. With
+    ``list_grid`` (allowed while ``reach`` is within the mesh's list grid's, the largest body's radius plus the
+    skin it was built for) only p's cell of the list grid, which lists every triangle within that reach of any of
+    its points: the same answer from one cell of a few triangles.
     """
     ox, oy, oz = kin[K_ORIGIN], kin[K_ORIGIN + 1], kin[K_ORIGIN + 2]
     bx, by, bz = rotate_about_axis(px - ox, py - oy, pz - oz, kin[K_AXIS], kin[K_AXIS + 1], kin[K_AXIS + 2],
@@ -392,6 +396,16 @@ def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, 
     bx += ox - kin[K_SHIFT]
     by += oy - kin[K_SHIFT + 1]
     bz += oz - kin[K_SHIFT + 2]
+    if list_grid:
+        row = mesh + int(meta[mesh, M_LEVELS])  # the list grid, after the size levels
+        gx = int(math.floor((bx - meta[row, M_LO]) / meta[row, M_CELL]))
+        gy = int(math.floor((by - meta[row, M_LO + 1]) / meta[row, M_CELL]))
+        gz = int(math.floor((bz - meta[row, M_LO + 2]) / meta[row, M_CELL]))
+        nxg, nyg, nzg = int(meta[row, M_DIMS]), int(meta[row, M_DIMS + 1]), int(meta[row, M_DIMS + 2])
+        if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
+            return False  # farther than the list grid's reach from every triangle
+        return _cell_triangle_within(bx, by, bz, reach, (gz * nyg + gy) * nxg + gx, int(meta[row, M_OFFSET]),
+                                     mesh_tri, grid_start, grid_tris)
     mesh = mesh + int(meta[mesh, M_LEVELS]) - 1  # the coarsest level: its cells list every triangle too
     h = meta[mesh, M_CELL]
     lx, ly, lz = meta[mesh, M_LO], meta[mesh, M_LO + 1], meta[mesh, M_LO + 2]
@@ -426,14 +440,15 @@ def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, 
 
 
 @njit(cache=True, parallel=True)
-def near_wall_particles(pos, radius, reach, walls, wall_kin):
+def near_wall_particles(pos, radius, reach, walls, wall_kin, list_grid=False):
     """Indices (ascending) of the particles within ``reach`` of touching some wall, the walls where they are now.
 
     Plane: signed distance < r + reach; cylinder (inside): R - rho < r + reach; mesh: the distance rho from
     its rotation axis within [rho_in - r - reach, rho_out + r + reach] (``walls.radial_extent`` rows: rho_in,
     rho_out), and then some triangle closer than r + reach (:func:`mesh_within_reach`). A plane or cylinder
     does not move; a mesh turns, so the list holds while a particle moves less than reach / 2 and the mesh
-    turns less than reach / (2 rho_out): the step loop rebuilds when either is exceeded.
+    turns less than reach / (2 rho_out): the step loop rebuilds when either is exceeded. ``list_grid``: the meshes'
+    list grids cover ``reach`` (:func:`mesh_within_reach`).
     """
     n = pos.shape[0]
     keep = np.zeros(n, np.bool_)
@@ -466,7 +481,7 @@ def near_wall_particles(pos, radius, reach, walls, wall_kin):
                 shift = math.sqrt(k[K_SHIFT] ** 2 + k[K_SHIFT + 1] ** 2 + k[K_SHIFT + 2] ** 2)
                 if rho > wall_rho[w, 0] - shift - r and rho < wall_rho[w, 1] + shift + r and mesh_within_reach(
                         px, py, pz, r, int(g[G_MESH]), k, walls.triangles, walls.grid_meta, walls.grid_start,
-                        walls.grid_triangles):
+                        walls.grid_triangles, list_grid):
                     keep[i] = True
                     break
     return np.flatnonzero(keep)
@@ -555,7 +570,8 @@ def _near_particle_list(pos, radius, skin, i, w, walls, wall_kin, periodic_z, zl
 
 
 @njit(cache=True, parallel=True)
-def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zlo, lz, enabled=True):
+def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zlo, lz, enabled=True,
+                        room_per_list=LIST_ROOM):
     """Each near particle's triangles of each mesh within its radius plus ``skin``, the meshes where they are now.
 
     Entry q = k n_walls + w (particle ``near[k]``, wall w): ``triangles[start[q]:start[q + 1]]``, ascending. They
@@ -563,16 +579,31 @@ def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zl
     less than skin / 2 at its rim: the step loop's rebuild tests), so the wall kernel tests these few instead of
     a whole grid cell. ``listed[q]`` is 0 for a plane or cylinder and where a list would exceed
     MAX_LISTED_TRIANGLES (the wall kernel then searches the grid), and everywhere unless ``enabled``.
-    Returns (start, triangles, listed).
+    ``room_per_list``: scratch entries per particle and mesh in the one pass that makes the lists (a chunk of
+    particles whose lists need more makes them again). Returns (start, triangles, listed).
     """
     n_walls = walls.type.size
     nq = near.size * n_walls
     counts = np.zeros(nq, np.int64)
     listed = np.zeros(nq, np.int8)
     n_chunks = min(near.size, 64) if enabled else 0
+    n_meshes = 0
+    for w in range(n_walls):
+        if walls.type[w] == WALL_MESH:
+            n_meshes += 1
+    # each chunk keeps its lists, in entry order, in a stretch of scratch with LIST_ROOM per particle and mesh
+    # (and one whole list besides); only a chunk whose lists outgrow it makes them a second time
+    room = n_meshes * room_per_list
+    extra = MAX_LISTED_TRIANGLES + 1 if room > 0 else 0
+    scratch = np.empty(near.size * room + n_chunks * extra, np.int64)
+    kept = np.zeros(n_chunks, np.int64)  # scratch entries of the chunk, -1 where they did not fit
     for c in prange(n_chunks):
         buf = np.empty(MAX_LISTED_TRIANGLES + 1, np.int64)
-        for k in range(c * near.size // n_chunks, (c + 1) * near.size // n_chunks):
+        k_lo = c * near.size // n_chunks
+        s_lo = k_lo * room + c * extra
+        s_hi = (c + 1) * near.size // n_chunks * room + (c + 1) * extra
+        fill = s_lo
+        for k in range(k_lo, (c + 1) * near.size // n_chunks):
             for w in range(n_walls):
                 if walls.type[w] != WALL_MESH:
                     continue
@@ -580,13 +611,28 @@ def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zl
                 if m <= MAX_LISTED_TRIANGLES:
                     counts[k * n_walls + w] = m
                     listed[k * n_walls + w] = 1
+                    if fill >= 0 and fill + m <= s_hi:
+                        for j in range(m):
+                            scratch[fill + j] = buf[j]
+                        fill += m
+                    else:
+                        fill = -1
+        kept[c] = fill - s_lo if fill >= 0 else -1
     start = np.zeros(nq + 1, np.int64)
     for q in range(nq):
         start[q + 1] = start[q] + counts[q]
     triangles = np.empty(start[nq], np.int64)
     for c in prange(n_chunks):
+        k_lo = c * near.size // n_chunks
+        k_hi = (c + 1) * near.size // n_chunks
+        if kept[c] >= 0:
+            s_lo = k_lo * room + c * extra
+            t_lo = start[k_lo * n_walls]
+            for j in range(kept[c]):
+                triangles[t_lo + j] = scratch[s_lo + j]
+            continue
         buf = np.empty(MAX_LISTED_TRIANGLES + 1, np.int64)
-        for k in range(c * near.size // n_chunks, (c + 1) * near.size // n_chunks):
+        for k in range(k_lo, k_hi):
             for w in range(n_walls):
                 q = k * n_walls + w
                 if not listed[q]:

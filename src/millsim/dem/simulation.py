@@ -546,7 +546,9 @@ class Simulation:
         # walls: only particles that can reach a wall before the next rebuild get slots
         old = self._wall_contacts
         ns = self.wall_slots
-        near = near_wall_particles(st.position, st.radius, self.skin, self.model.walls, self._wall_kin)
+        # a skin widened since the walls were packed outgrows their list grids: the grids are searched instead
+        lists_cover = self.skin <= self._walls_skin
+        near = near_wall_particles(st.position, st.radius, self.skin, self.model.walls, self._wall_kin, lists_cover)
         near_pos = np.full(n, -1, np.int64)
         near_pos[near] = np.arange(near.size)
         src = np.full(near.size * ns, -1, np.int64)
@@ -558,10 +560,8 @@ class Simulation:
         # a free row per near particle besides: a bed landing on a floor starts all its wall contacts at once
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
                         np.diff(wall_chunks), WALL_POOL_MIN_FREE)
-        # a skin widened since the walls were packed outgrows their list grids: the grids are searched instead
         lists = mesh_triangle_lists(st.position, st.radius, self.skin, near, self.model.walls, self._wall_kin,
-                                    self.periodic_z is not None, zlo, zhi - zlo,
-                                    self.mesh_triangle_lists and self.skin <= self._walls_skin)
+                                    self.periodic_z is not None, zlo, zhi - zlo, self.mesh_triangle_lists and lists_cover)
         self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy(),
                                            *lists)
         self._wall_kin[:, K_SHIFT_BUILT:K_SHIFT_BUILT + 3] = self._wall_kin[:, K_SHIFT:K_SHIFT + 3]
