@@ -44,7 +44,7 @@ from millsim.dem.registry import WALL_CYLINDER, WALL_MESH, WALL_PLANE
 MAX_WALL_CANDIDATES = 16  # wall contacts one sphere can have at once
 MAX_CELL_TRIANGLES = 32  # triangles of one mesh cell within reach of one sphere
 MAX_LISTED_TRIANGLES = 256  # a sphere's triangle list for one mesh; a longer one is not kept (the grid is searched)
-LIST_ROOM = 32  # scratch room per near particle and mesh while the lists are made; a chunk needing more lists twice
+LIST_ROOM = 32  # scratch entries per near particle and mesh for the lists (a chunk that needs more makes them again)
 SMOOTH_FACET_COS = math.cos(math.radians(15.0))  # facets whose normals differ by less act as one smooth surface
 
 
@@ -591,7 +591,7 @@ def mesh_triangle_lists(pos, radius, skin, near, walls, wall_kin, periodic_z, zl
     for w in range(n_walls):
         if walls.type[w] == WALL_MESH:
             n_meshes += 1
-    # each chunk keeps its lists, in entry order, in a stretch of scratch with LIST_ROOM per particle and mesh
+    # each chunk keeps its lists, in entry order, in a stretch of scratch with room_per_list per particle and mesh
     # (and one whole list besides); only a chunk whose lists outgrow it makes them a second time
     room = n_meshes * room_per_list
     extra = MAX_LISTED_TRIANGLES + 1 if room > 0 else 0

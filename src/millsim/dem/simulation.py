@@ -561,7 +561,8 @@ class Simulation:
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
                         np.diff(wall_chunks), WALL_POOL_MIN_FREE)
         lists = mesh_triangle_lists(st.position, st.radius, self.skin, near, self.model.walls, self._wall_kin,
-                                    self.periodic_z is not None, zlo, zhi - zlo, self.mesh_triangle_lists and lists_cover)
+                                    self.periodic_z is not None, zlo, zhi - zlo,
+                                    self.mesh_triangle_lists and lists_cover)
         self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy(),
                                            *lists)
         self._wall_kin[:, K_SHIFT_BUILT:K_SHIFT_BUILT + 3] = self._wall_kin[:, K_SHIFT:K_SHIFT + 3]
