@@ -111,8 +111,8 @@ def test_a_continuous_ball_mill_approaches_its_steady_state_and_discharges_its_f
     s = result.summary
     assert s["mass_balance_relative_error"] < 1e-10
     # damage makes the approach slow: on the short DEM run's spectra the hold-up's gap to the steady state falls by
-    # e in hours of mill time (8.4 h on the spectra of one round-off change in the DEM, where 6 h left it 9.6 % short),
-    # so after 48 h the mill holds within 2 % of the direct steady state and discharges what it is fed to 1 %
+    # e in several hours of mill time, how many depending on the DEM run's realisation; after 48 h the mill holds
+    # within 2 % of the direct steady state and discharges what it is fed to 1 %
     assert s["holdup_kg"] == pytest.approx(s["steady_holdup_kg"], rel=0.02)
     assert s["throughput_t_per_h"] == pytest.approx(0.005, rel=0.01)
     assert s["specific_energy_kwh_per_t"] == pytest.approx(run.summary.net_power_kw / s["throughput_t_per_h"],

@@ -380,6 +380,19 @@ def _cell_triangle_within(bx, by, bz, reach, cell, base, mesh_tri, grid_start, g
     return False
 
 
+@njit(cache=True, inline="always")
+def list_grid_cell(bx, by, bz, row, meta):
+    """The cell of list-grid row ``row`` holding the body-frame point b, or -1 outside the grid (farther than the
+    grid's reach from every triangle)."""
+    gx = int(math.floor((bx - meta[row, M_LO]) / meta[row, M_CELL]))
+    gy = int(math.floor((by - meta[row, M_LO + 1]) / meta[row, M_CELL]))
+    gz = int(math.floor((bz - meta[row, M_LO + 2]) / meta[row, M_CELL]))
+    nxg, nyg, nzg = int(meta[row, M_DIMS]), int(meta[row, M_DIMS + 1]), int(meta[row, M_DIMS + 2])
+    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
+        return -1
+    return (gz * nyg + gy) * nxg + gx
+
+
 @njit(cache=True)
 def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, grid_tris, list_grid=False):
     """Whether some triangle of a mesh, at its current angle, comes closer than ``reach`` to the point p.
@@ -398,14 +411,9 @@ def mesh_within_reach(px, py, pz, reach, mesh, kin, mesh_tri, meta, grid_start, 
     bz += oz - kin[K_SHIFT + 2]
     if list_grid:
         row = mesh + int(meta[mesh, M_LEVELS])  # the list grid, after the size levels
-        gx = int(math.floor((bx - meta[row, M_LO]) / meta[row, M_CELL]))
-        gy = int(math.floor((by - meta[row, M_LO + 1]) / meta[row, M_CELL]))
-        gz = int(math.floor((bz - meta[row, M_LO + 2]) / meta[row, M_CELL]))
-        nxg, nyg, nzg = int(meta[row, M_DIMS]), int(meta[row, M_DIMS + 1]), int(meta[row, M_DIMS + 2])
-        if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
-            return False  # farther than the list grid's reach from every triangle
-        return _cell_triangle_within(bx, by, bz, reach, (gz * nyg + gy) * nxg + gx, int(meta[row, M_OFFSET]),
-                                     mesh_tri, grid_start, grid_tris)
+        cell = list_grid_cell(bx, by, bz, row, meta)
+        return cell >= 0 and _cell_triangle_within(bx, by, bz, reach, cell, int(meta[row, M_OFFSET]), mesh_tri,
+                                                   grid_start, grid_tris)
     mesh = mesh + int(meta[mesh, M_LEVELS]) - 1  # the coarsest level: its cells list every triangle too
     h = meta[mesh, M_CELL]
     lx, ly, lz = meta[mesh, M_LO], meta[mesh, M_LO + 1], meta[mesh, M_LO + 2]
@@ -492,13 +500,9 @@ def _list_cell_triangles(bx, by, bz, reach, row, meta, grid_start, grid_tris, me
     """Append to ``out[n:]`` the triangles of list-grid row ``row`` within ``reach`` of body-frame point b (the
     cell holding b lists all of them: the row's reach covers ``reach``), ascending; returns the new count, or
     cap + 1 when more than ``cap`` would be held."""
-    gx = int(math.floor((bx - meta[row, M_LO]) / meta[row, M_CELL]))
-    gy = int(math.floor((by - meta[row, M_LO + 1]) / meta[row, M_CELL]))
-    gz = int(math.floor((bz - meta[row, M_LO + 2]) / meta[row, M_CELL]))
-    nxg, nyg, nzg = int(meta[row, M_DIMS]), int(meta[row, M_DIMS + 1]), int(meta[row, M_DIMS + 2])
-    if gx < 0 or gy < 0 or gz < 0 or gx >= nxg or gy >= nyg or gz >= nzg:
-        return n  # farther than the grid's reach from every triangle
-    cell = (gz * nyg + gy) * nxg + gx
+    cell = list_grid_cell(bx, by, bz, row, meta)
+    if cell < 0:
+        return n
     base = int(meta[row, M_OFFSET])
     for k in range(grid_start[base + cell], grid_start[base + cell + 1]):
         t = grid_tris[k]

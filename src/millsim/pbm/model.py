@@ -269,8 +269,8 @@ class PopulationBalance:
                 break
             x = x_new
         if hi == math.inf:
-            raise BedsOverloaded(f"no steady state: the sub-DEM hold-up grows without bound ({x:.3g} kg and rising): the "
-                                 "captured beds cannot break what is fed; lower the feed rate")
+            raise BedsOverloaded(f"no steady state: the sub-DEM hold-up grows without bound ({x:.3g} kg and rising): "
+                                 "the captured beds cannot break what is fed; lower the feed rate")
         raise RuntimeError(f"the steady state did not converge in {max_iter} steps of the sub-DEM hold-up")
 
     # ------------------------------------------------------------------ reports
