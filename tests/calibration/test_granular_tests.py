@@ -48,41 +48,70 @@ REPOSE = dict(particle_diameter_m=0.008, particle_material="ore", fill_mass_kg=0
 
 
 @functools.lru_cache(maxsize=None)
-def _heap(friction, rolling):
-    """The repose heap of REPOSE at one friction (particle-particle and particle-floor) and rolling resistance; run
-    once per pytest run (the run is deterministic) and shared by the tests that use it."""
-    return ReposeTest(**REPOSE).run(_materials(friction, friction, rolling=rolling))
+def _heap(friction, rolling, seed=0):
+    """The repose heap of REPOSE's layout ``seed`` at one friction (particle-particle and particle-floor) and
+    rolling resistance; run once per pytest run (the run is deterministic) and shared by the tests that use it."""
+    return ReposeTest(**REPOSE, seed=seed).run(_materials(friction, friction, rolling=rolling))
+
+
+def _layout_angles(friction, rolling, seeds):
+    """The angles (deg) of the heaps of layouts ``seeds`` that can be read; a heap too flat in one sector to read
+    is left out (one heap's angle moves by about 2 deg from layout to layout, and its shape with it)."""
+    angles = []
+    for seed in seeds:
+        try:
+            angles.append(_heap(friction, rolling, seed).value)
+        except InputError as err:
+            assert "too few for a slope" in str(err)
+    return np.array(angles)
 
 
 def _apart(a, b):
-    """How many standard errors (of the sectors' means) the angles of two heaps are apart."""
-    sa, sb = a.traces["sector_angles_deg"], b.traces["sector_angles_deg"]
-    return (b.value - a.value) / np.sqrt(sa.var(ddof=1) / sa.size + sb.var(ddof=1) / sb.size)
+    """How many combined standard errors (of the means over layouts) the mean angle of ``b`` lies above ``a``."""
+    return (b.mean() - a.mean()) / math.hypot(a.std(ddof=1) / math.sqrt(a.size), b.std(ddof=1) / math.sqrt(b.size))
 
 
 def test_a_heap_of_spheres_with_rolling_resistance_comes_to_rest_at_its_angle():
-    """Friction 0.8, EPSD2 0.3 (the run of the friction test below, alone): 22.6 deg measured; within 4.5 deg of
-    22.6 (about 4 standard errors of the sectors' mean, twice the seed-to-seed scatter), and at rest."""
-    result = _heap(0.8, 0.3)
+    """Friction 0.8, EPSD2 0.3, the first readable heap of layouts 0-3 (of the tests below, alone): 22.1 deg measured
+    (layout 1); within 4.5 deg of 22.6 (about 4 standard errors of the sectors' mean, twice the layout-to-layout
+    scatter), and at rest. About one heap in eight is too flat in one sector to read, layout 0's among them, and
+    which ones are changes with the round-off of the force sums: the next layout stands in."""
+    for seed in range(4):
+        try:
+            result = _heap(0.8, 0.3, seed)
+            break
+        except InputError as err:
+            assert "too few for a slope" in str(err)
+    else:
+        pytest.fail("none of layouts 0-3 gave a heap that can be read")
     assert result.value == pytest.approx(22.6, abs=4.5)
     assert result.traces["rest_speed_m_per_s"] < REPOSE.get("rest_speed_m_per_s", 0.005)
     assert result.traces["floor_particles"] > 0 and result.traces["particles"] == 410
 
 
+CONTRAST_LAYOUTS = range(8)  # the heaps a friction or rolling-resistance contrast is read over
+LAYOUTS = range(12)  # friction 0.8, EPSD2 0.3: also the heaps compared with LIGGGHTS
+
+
 @pytest.mark.validate
 def test_the_angle_of_repose_rises_with_friction():
-    """410 spheres of 8 mm with EPSD2 rolling resistance 0.3, lifted from a 50 mm tube at 0.1 m/s: friction 0.2
-    and 0.8 (16.9 and 22.6 deg) are more than 2 standard errors apart."""
-    low, high = _heap(0.2, 0.3), _heap(0.8, 0.3)
-    assert 10.0 < low.value < high.value < 35.0
-    assert _apart(low, high) > 2.0
+    """410 spheres of 8 mm with EPSD2 rolling resistance 0.3, lifted from a 50 mm tube at 0.1 m/s: the mean angle
+    over layouts at friction 0.1 (13.9 +- 0.4 deg, 8 layouts) more than 4 combined standard errors below friction
+    0.8's (22.35 +- 0.60, 10 of 12 layouts readable; 11.9 apart when measured). Friction 0.2 (19.8 +- 0.6) lies only about 3
+    standard errors below 0.8 at this heap's size: too narrow a contrast to assert."""
+    low, high = _layout_angles(0.1, 0.3, CONTRAST_LAYOUTS), _layout_angles(0.8, 0.3, LAYOUTS)
+    assert low.size >= 6 and high.size >= 9
+    assert 10.0 < low.mean() < high.mean() < 35.0
+    assert _apart(low, high) > 4.0
 
 
 @pytest.mark.validate
 def test_the_angle_of_repose_rises_with_rolling_resistance():
-    """Friction 0.8: no rolling resistance against EPSD2 0.3 (16.1 against 22.6 deg)."""
-    rolling, locked = _heap(0.8, 0.0), _heap(0.8, 0.3)
-    assert _apart(rolling, locked) > 2.0
+    """Friction 0.8: the mean angle over layouts without rolling resistance (15.1 +- 0.7 deg, 8 layouts) more than 4
+    combined standard errors below EPSD2 0.3's (22.35 +- 0.60, 10 of 12 layouts; 7.9 apart when measured)."""
+    rolling, locked = _layout_angles(0.8, 0.0, CONTRAST_LAYOUTS), _layout_angles(0.8, 0.3, LAYOUTS)
+    assert rolling.size >= 6
+    assert _apart(rolling, locked) > 4.0
 
 
 # LIGGGHTS 3.8 on the heaps of layouts 0-11 of REPOSE at friction 0.8, EPSD2 0.3 (the same lattices, time step
@@ -93,17 +122,11 @@ LIGGGHTS_REPOSE_DEG = (22.57, 0.75)
 
 @pytest.mark.validate
 def test_the_angle_of_repose_is_liggghts_on_the_same_heaps():
-    """Friction 0.8, EPSD2 0.3, layouts 0-11 (about 3.5 minutes): millsim's mean angle (22.35 +- 0.65 deg over 11
-    readable heaps) within 2.5 combined standard errors of LIGGGHTS 3.8's 22.57 +- 0.75 on the same layouts. One
-    heap's angle moves by about 2 deg from layout to layout, so only means over layouts are compared; a heap too
-    flat in one sector to read (1 of 12 layouts in millsim, 3 in LIGGGHTS) is left out."""
-    angles = []
-    for seed in range(12):
-        try:
-            angles.append(ReposeTest(**REPOSE, seed=seed).run(_materials(0.8, 0.8, rolling=0.3)).value)
-        except InputError as err:
-            assert "too few for a slope" in str(err)
-    a = np.array(angles)
+    """Friction 0.8, EPSD2 0.3, layouts 0-11 (about 3.5 minutes): millsim's mean angle (22.35 +- 0.60 deg over 10
+    readable heaps) within 2.5 combined standard errors of LIGGGHTS 3.8's 22.57 +- 0.75 on the same layouts. Only
+    means over layouts are compared; a heap too flat in one sector to read (2 of 12 layouts in millsim, 3 in
+    LIGGGHTS) is left out."""
+    a = _layout_angles(0.8, 0.3, LAYOUTS)
     assert a.size >= 9
     ref, ref_se = LIGGGHTS_REPOSE_DEG
     se = a.std(ddof=1) / math.sqrt(a.size)
