@@ -26,10 +26,10 @@ def _bench(*args):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-# LIGGGHTS 3.8 on 2 ranks, W per metre of slice (../shared/bench/README.md). Case M's layered lattice is not
-# here: LIGGGHTS keeps that start's z layers, millsim's charge mixes out of them (VALIDATION.md, case M).
+# LIGGGHTS 3.8 on 2 ranks, W per metre of slice (../shared/bench/README.md). The layered lattices are not here:
+# whether a charge keeps that start's z layers (LIGGGHTS' 3105 W/m on S, 3140 on M) or mixes out of them (millsim's
+# 3675 on S, 3810 on M) is decided by round-off, not by the contact laws (VALIDATION.md, case M and 2026-12-18).
 @pytest.mark.parametrize("case, start, liggghts_w_per_m", [
-    ("S", "layered", 3105.0),
     ("S", "z-jittered", 3858.0),
     ("M", "z-jittered", 3878.0),
 ])

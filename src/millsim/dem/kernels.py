@@ -55,10 +55,14 @@ from millsim.dem.layout import (
 )
 from millsim.dem.pool import pool_give, pool_take
 
+# the pair and wall kernels let LLVM fuse a multiply and an add into one instruction (one rounding instead of two:
+# forces move by round-off, 1e-14 of the largest); no other fast-math licence (reordered sums, no NaN or inf) is taken,
+# so a NaN still stops the run and each pair still puts equal and opposite forces on its two particles
+CONTACT_FASTMATH = {"contract"}
 INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each keeps its own largest displacement)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=CONTACT_FASTMATH)
 def pair_forces(particles, pairs, contact, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
@@ -354,7 +358,7 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box,
 
 # compiled without Numba's reference counting (it allocates nothing): with it, each array passed on to a helper
 # and each view counts its references with atomic adds, per near particle
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTACT_FASTMATH)
 def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb,
                                wtb, ended_rows, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, slot_used,
                                near_t, near_feat, near_p, near_d2):
