@@ -75,7 +75,7 @@ def test_a_heap_of_spheres_with_rolling_resistance_comes_to_rest_at_its_angle():
     """Friction 0.8, EPSD2 0.3, the first readable heap of layouts 0-3 (of the tests below, alone): 22.1 deg measured
     (layout 1); within 4.5 deg of 22.6 (about 4 standard errors of the sectors' mean, twice the layout-to-layout
     scatter), and at rest. About one heap in eight is too flat in one sector to read, layout 0's among them, and
-    which ones are changes with the round-off of the force sums: the next layout stands in."""
+    which ones changes with the round-off of the force sums: the next layout stands in."""
     for seed in range(4):
         try:
             result = _heap(0.8, 0.3, seed)
@@ -97,8 +97,8 @@ LAYOUTS = range(12)  # friction 0.8, EPSD2 0.3: also the heaps compared with LIG
 def test_the_angle_of_repose_rises_with_friction():
     """410 spheres of 8 mm with EPSD2 rolling resistance 0.3, lifted from a 50 mm tube at 0.1 m/s: the mean angle
     over layouts at friction 0.1 (13.9 +- 0.4 deg, 8 layouts) more than 4 combined standard errors below friction
-    0.8's (22.35 +- 0.60, 10 of 12 layouts readable; 11.9 apart when measured). Friction 0.2 (19.8 +- 0.6) lies only about 3
-    standard errors below 0.8 at this heap's size: too narrow a contrast to assert."""
+    0.8's (22.35 +- 0.60, 10 of 12 layouts readable; 11.9 apart when measured). Friction 0.2 (19.8 +- 0.6) lies
+    only about 3 standard errors below 0.8 at this heap's size: too narrow a contrast to assert."""
     low, high = _layout_angles(0.1, 0.3, CONTRAST_LAYOUTS), _layout_angles(0.8, 0.3, LAYOUTS)
     assert low.size >= 6 and high.size >= 9
     assert 10.0 < low.mean() < high.mean() < 35.0
