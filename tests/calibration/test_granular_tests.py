@@ -54,16 +54,20 @@ def _heap(friction, rolling, seed=0):
     return ReposeTest(**REPOSE, seed=seed).run(_materials(friction, friction, rolling=rolling))
 
 
+def _readable_heap(friction, rolling, seed):
+    """The heap of layout ``seed``, or None where it is too flat in one sector to read (about one in eight)."""
+    try:
+        return _heap(friction, rolling, seed)
+    except InputError as err:
+        assert "too few for a slope" in str(err)
+        return None
+
+
 def _layout_angles(friction, rolling, seeds):
-    """The angles (deg) of the heaps of layouts ``seeds`` that can be read; a heap too flat in one sector to read
-    is left out (one heap's angle moves by about 2 deg from layout to layout, and its shape with it)."""
-    angles = []
-    for seed in seeds:
-        try:
-            angles.append(_heap(friction, rolling, seed).value)
-        except InputError as err:
-            assert "too few for a slope" in str(err)
-    return np.array(angles)
+    """The angles (deg) of the heaps of layouts ``seeds`` that can be read (one heap's angle moves by about 2 deg
+    from layout to layout, and its shape with it)."""
+    heaps = (_readable_heap(friction, rolling, seed) for seed in seeds)
+    return np.array([h.value for h in heaps if h is not None])
 
 
 def _apart(a, b):
@@ -76,14 +80,8 @@ def test_a_heap_of_spheres_with_rolling_resistance_comes_to_rest_at_its_angle():
     (layout 1); within 4.5 deg of 22.6 (about 4 standard errors of the sectors' mean, twice the layout-to-layout
     scatter), and at rest. About one heap in eight is too flat in one sector to read, layout 0's among them, and
     which ones changes with the round-off of the force sums: the next layout stands in."""
-    for seed in range(4):
-        try:
-            result = _heap(0.8, 0.3, seed)
-            break
-        except InputError as err:
-            assert "too few for a slope" in str(err)
-    else:
-        pytest.fail("none of layouts 0-3 gave a heap that can be read")
+    result = next((h for h in (_readable_heap(0.8, 0.3, seed) for seed in range(4)) if h is not None), None)
+    assert result is not None, "none of layouts 0-3 gave a heap that can be read"
     assert result.value == pytest.approx(22.6, abs=4.5)
     assert result.traces["rest_speed_m_per_s"] < REPOSE.get("rest_speed_m_per_s", 0.005)
     assert result.traces["floor_particles"] > 0 and result.traces["particles"] == 410
