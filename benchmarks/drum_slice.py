@@ -41,7 +41,7 @@ from millsim.mill.charge import place_randomly
 
 G = 9.81
 # contact options for like-with-like runs, set from the command line (see main)
-OPTIONS = dict(wall_rolling="relative", tangential_cap="liggghts", z_jitter=False)
+OPTIONS = dict(wall_rolling="relative", tangential_cap="liggghts", z_jitter=False, skin_by_speed=True)
 CASES = {
     "S": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.015),
     "M": dict(diameter=0.80, length=0.20, n_lifters=12, lifter=0.040, d=0.010),
@@ -115,7 +115,7 @@ def build(case, scale=1):
     # even at 1e9 Pa the small rocks under a falling ball overlap by up to half their radius: allowed
     # (the run reports the largest overlap at the end)
     sim = Simulation(mats, contact, gravity=(0, -G, 0), periodic_z=(0.0, length), time_step_fraction=0.2,
-                     max_overlap_fraction=0.8 if case == "SAG" else 0.4)
+                     max_overlap_fraction=0.8 if case == "SAG" else 0.4, skin_by_speed=OPTIONS["skin_by_speed"])
     liner = lifter_liner_mesh(spec["diameter"], length, spec["n_lifters"], spec["lifter"], spec["lifter"], "liner",
                               angular_speed=0.0, n_z=4 * scale)
     sim.add_wall(liner)
@@ -268,6 +268,9 @@ def main(argv=None):
                     help="Coulomb cap on spring plus dashpot (millsim's default) or on the spring alone (LIGGGHTS)")
     ap.add_argument("--z-jitter", action="store_true",
                     help="jitter the starting lattice along z too (the LIGGGHTS deck keeps rows at equal z)")
+    ap.add_argument("--one-skin", action="store_true",
+                    help="one skin for all particles (Simulation's skin_by_speed=False; by default each particle's "
+                         "skin is set by its speed at every list build)")
     args = ap.parse_args(argv)
     for name in ("measure", "spin", "settle", "profile"):
         value = getattr(args, name)
@@ -276,7 +279,8 @@ def main(argv=None):
     if (args.liggghts or args.liggghts_same_schedule) and liggghts_missing():
         # checked before millsim's minutes, not after them
         ap.error(f"LIGGGHTS runs need {', '.join(liggghts_missing())} (apt-get install -y liggghts)")
-    OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap, z_jitter=args.z_jitter)
+    OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap, z_jitter=args.z_jitter,
+                   skin_by_speed=not args.one_skin)
     result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure,
                          profile=args.profile)
     if args.liggghts:

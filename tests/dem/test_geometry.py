@@ -18,7 +18,8 @@ def brute_pairs(pos, rad, skin, lz=None):
     if lz:
         d[..., 2] -= lz * np.round(d[..., 2] / lz)
     dist = np.linalg.norm(d, axis=-1)
-    cut = rad[:, None] + rad[None, :] + skin
+    skin = np.broadcast_to(np.asarray(skin, float), rad.shape)  # one skin, or one per particle
+    cut = rad[:, None] + rad[None, :] + 0.5 * (skin[:, None] + skin[None, :])
     i, j = np.nonzero(np.triu(dist < cut, 1))
     return set(zip(i.tolist(), j.tolist()))
 
@@ -31,11 +32,11 @@ def listed_pairs(start, pj):
     return out
 
 
-def assert_every_pair_listed_once(pos, rad, skin, lz=None):
+def assert_every_pair_listed_once(pos, rad, skin, lz=None, particle_skin=None):
     """build_pairs against brute force: no pair twice, none missing, none extra (``lz``: periodic along z)."""
-    start, pj = build_pairs(pos, rad, skin, lz is not None, 0.0, lz or 0.0)
+    start, pj = build_pairs(pos, rad, skin, lz is not None, 0.0, lz or 0.0, particle_skin=particle_skin)
     assert start[-1] == len(listed_pairs(start, pj))  # no duplicates
-    assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin, lz)
+    assert listed_pairs(start, pj) == brute_pairs(pos, rad, skin if particle_skin is None else particle_skin, lz)
 
 
 @pytest.mark.parametrize("periodic", [False, True])
@@ -102,6 +103,41 @@ def test_one_pass_search_gives_the_counted_list_whatever_room_it_was_given(hint)
     np.testing.assert_array_equal(one_pass[0], counted[0])
     np.testing.assert_array_equal(one_pass[1], counted[1])
     assert listed_pairs(*one_pass) == brute_pairs(pos, rad, 0.002, 0.3)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_a_tenth_with_wider_skins_among_30_to_1_sizes_every_pair_within_reach_once(periodic):
+    # the fast bodies of a mill get up to twice the skin: pairs closer than r_i + r_j + (s_i + s_j) / 2, each once,
+    # whichever of the two is wide, across the size levels too
+    rng = np.random.default_rng(5)
+    n = 1500
+    rad = np.exp(rng.uniform(np.log(0.0025), np.log(0.075), n))
+    pos = rng.uniform(-0.4, 0.4, (n, 3))
+    pos[:, 2] = rng.uniform(0.0, 0.5, n)
+    skin = 0.004
+    s = np.full(n, skin)
+    wide = rng.random(n) < 0.1
+    s[wide] *= rng.uniform(1.0, 2.0, wide.sum())
+    assert_every_pair_listed_once(pos, rad, skin, 0.5 if periodic else None, particle_skin=s)
+
+
+@pytest.mark.parametrize("length", [0.012, 0.03, 0.2])
+def test_wider_skins_in_dense_periodic_beds_list_every_pair_within_reach_once(length):
+    # one size class, 1, 2 and 16 cells along the periodic z; a wide sphere's reach can span the whole period
+    rng = np.random.default_rng(6)
+    n = 3000
+    rad = np.full(n, 0.005)
+    pos = rng.uniform(-0.1, 0.1, (n, 3))
+    pos[:, 2] = rng.uniform(0.0, length, n)
+    skin = 0.0025
+    s = np.full(n, skin)
+    wide = rng.random(n) < 0.1
+    s[wide] *= 2.0
+    assert_every_pair_listed_once(pos, rad, skin, length, particle_skin=s)
+    # no particle wider than the skin: the very list of one skin
+    plain = build_pairs(pos, rad, skin, True, 0.0, length)
+    same = build_pairs(pos, rad, skin, True, 0.0, length, particle_skin=np.full(n, skin))
+    assert np.array_equal(plain[0], same[0]) and np.array_equal(plain[1], same[1])
 
 
 def test_small_particles_do_not_scan_cells_sized_for_large_balls():
@@ -299,6 +335,8 @@ def test_the_triangle_lists_kept_from_one_pass_are_the_lists_made_again():
     from millsim.dem.detection import mesh_triangle_lists
 
     sim = _spheres_on_a_lifter_liner(np.geomspace(0.004, 0.04, 10))
+    sim.skin_by_speed = False  # the lists of the radii themselves (not of wider reaches) at the rebuild below
+    sim._rebuild()
     st, walls, near = sim.state, sim.model.walls, sim._wall_contacts.near
     args = (st.position, st.radius, sim.skin, near, walls, sim._wall_kin, True, 0.0, 0.2, True)
     once = mesh_triangle_lists(*args)

@@ -43,7 +43,7 @@ def test_fused_end_of_step_is_the_sum_of_buffers_then_both_half_kicks_and_the_dr
     f_ref, t_ref, pos_ref_out, vel_ref, omega_ref, d2_ref = verlet_by_hand(a, gravity, dt, fixed, pos_ref, go_on)
     force, torque = np.zeros((n, 3)), np.zeros((n, 3))
     d2 = finish_step(a["force_buf"], a["torque_buf"], force, torque, a["pos"], a["vel"], a["omega"], a["mass"],
-                     a["inertia"], gravity, dt, fixed, pos_ref, go_on)
+                     a["inertia"], gravity, dt, fixed, pos_ref, np.ones(1), go_on)
     if go_on:  # within a block the forces live in registers; the state gets them at the block's end
         assert not force.any() and not torque.any()
     else:
@@ -56,17 +56,33 @@ def test_fused_end_of_step_is_the_sum_of_buffers_then_both_half_kicks_and_the_dr
     assert not a["force_buf"].any() and not a["torque_buf"].any()  # left zero for the next step
 
 
+def test_the_displacement_that_ends_a_block_is_weighted_by_each_particle_s_own_skin():
+    # a particle with twice the skin moves twice as far before the list must be rebuilt: (skin / s_i)^2 = 1/4
+    rng = np.random.default_rng(4)
+    n = 1000
+    a = arrays(n, rng)
+    fixed = np.zeros(n, np.bool_)
+    gravity, dt = np.array([0.0, -9.81, 0.0]), 1e-4
+    pos_ref = a["pos"] - rng.uniform(-1e-3, 1e-3, (n, 3))
+    weight = np.where(rng.random(n) < 0.1, 0.25, 1.0)
+    *_, pos, _, _, _ = verlet_by_hand(a, gravity, dt, fixed, pos_ref, True)
+    d2 = finish_step(a["force_buf"], a["torque_buf"], np.zeros((n, 3)), np.zeros((n, 3)), a["pos"], a["vel"],
+                     a["omega"], a["mass"], a["inertia"], gravity, dt, fixed, pos_ref, weight, True)
+    assert d2 == pytest.approx((((pos - pos_ref) ** 2).sum(axis=1) * weight).max(), rel=1e-12)
+
+
 def test_a_nan_anywhere_is_the_largest_displacement():
     rng = np.random.default_rng(3)
     n = 500
     a = arrays(n, rng)
     a["force_buf"][1, 321, 2] = np.nan
     args = (a["pos"], a["vel"], a["omega"], a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_),
-            a["pos"].copy())
+            a["pos"].copy(), np.ones(1))
     assert np.isnan(finish_step(a["force_buf"], a["torque_buf"], np.zeros((n, 3)), np.zeros((n, 3)), *args, True))
     # the NaN force is in the state now; the next block's first half finds it too
     assert np.isnan(first_half(a["pos"], a["vel"], a["omega"], a["force_buf"][1], a["torque_buf"][1],
-                               a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_), a["pos"].copy()))
+                               a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_), a["pos"].copy(),
+                               np.ones(1)))
 
 
 @pytest.mark.parametrize("n_pairs", [40, 1500])

@@ -507,8 +507,9 @@ def _half_kicks(mass, inertia, gravity, dt, i, fx, fy, fz, tx, ty, tz):
 
 
 @njit(cache=True, inline="always")
-def _drift(pos, pos_ref, dt, i, vx, vy, vz):
-    """x += v dt for particle i; returns its squared displacement since the last neighbour build."""
+def _drift(pos, pos_ref, ref_weight, dt, i, vx, vy, vz):
+    """x += v dt for particle i; returns its squared displacement since the last neighbour build, times its
+    ``ref_weight`` (skin / s_i)^2 when there is one per particle (a single entry: all have the one skin)."""
     x = pos[i, 0] + vx * dt
     y = pos[i, 1] + vy * dt
     z = pos[i, 2] + vz * dt
@@ -518,14 +519,18 @@ def _drift(pos, pos_ref, dt, i, vx, vy, vz):
     dx = x - pos_ref[i, 0]
     dy = y - pos_ref[i, 1]
     dz = z - pos_ref[i, 2]
-    return dx * dx + dy * dy + dz * dz
+    d2 = dx * dx + dy * dy + dz * dz
+    if ref_weight.size > 1:
+        d2 *= ref_weight[i]
+    return d2
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref):
+def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref, ref_weight):
     """Velocity Verlet, first half: v += (F/m + g) dt/2, x += v dt, omega += T/I dt/2.
 
-    Returns the largest squared displacement since the last neighbour build (pos_ref); NaN if any.
+    Returns the largest squared displacement since the last neighbour build (pos_ref), each weighted by
+    ``ref_weight`` (:func:`_drift`); NaN if any.
     """
     n = pos.shape[0]
     n_parts = max(1, min(n, INTEGRATION_PARTS))
@@ -542,7 +547,7 @@ def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed
             omega[i, 0] += bx
             omega[i, 1] += by
             omega[i, 2] += bz
-            d2 = _drift(pos, pos_ref, dt, i, vx, vy, vz)
+            d2 = _drift(pos, pos_ref, ref_weight, dt, i, vx, vy, vz)
             if d2 > m or d2 != d2:  # a NaN, once met, stays
                 m = d2
         part_max[c] = m
@@ -551,14 +556,14 @@ def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt, fixed, pos_ref,
-                go_on):
+                ref_weight, go_on):
     """The end of a step in one pass over the particles: F = sum of the per-chunk buffers (left zero for
     the next step), the second half-kick, and, if ``go_on``, the first half of the next step
     (the same half-kick again, then the drift); otherwise F and T are stored in ``force``/``torque``.
 
     One pass instead of three (sum the buffers, second half, first half): the particle arrays are
     streamed once. Wall forces are added into buffer 0 beforehand. Returns the largest squared
-    displacement since pos_ref (0 when not ``go_on``; NaN if any).
+    displacement since pos_ref, weighted as in :func:`first_half` (0 when not ``go_on``; NaN if any).
     """
     n = force.shape[0]
     nb = force_buf.shape[0]
@@ -590,7 +595,7 @@ def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, ine
             if go_on:
                 vx, vy, vz = vx + ax, vy + ay, vz + az
                 wx, wy, wz = wx + bx, wy + by, wz + bz
-                d2 = _drift(pos, pos_ref, dt, i, vx, vy, vz)
+                d2 = _drift(pos, pos_ref, ref_weight, dt, i, vx, vy, vz)
                 if d2 > m or d2 != d2:
                     m = d2
             vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vz

@@ -8,6 +8,9 @@ grid set by the largest sphere). Same-level pairs are met once (a half stencil: 
 13 cells after it), cross-level pairs once (from the smaller particle), so the list is a half list;
 the owner of a pair may be either particle. Periodicity along z is handled with the minimum
 image. The list is rebuilt only when some particle has moved more than skin/2 since the last build.
+A particle may have a wider skin of its own (s_i > skin: a fast one, Simulation's ``skin_by_speed``); it then lists
+all its pairs itself, r_i + r_j + (s_i + s_j)/2 apart, from every level's cells within that reach, and may move
+s_i/2.
 
 The list is CSR: pairs of particle i are ``pair_j[pair_start[i]:pair_start[i+1]]``.
 """
@@ -100,8 +103,8 @@ def _bin_level(pos, members, lo, h, dims, periodic_z, zlo):
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, blocks, block_bounds, write_lo, write_hi,
-            exact, counts, pair_j):
+            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, level_rmax, extra, extra_max, blocks,
+            block_bounds, write_lo, write_hi, exact, counts, pair_j):
     """Find the pairs of the particles in ``blocks`` (ranges ``block_bounds``); returns nothing, sets
     ``counts[i]`` (pairs found from i) and writes partners into ``pair_j``.
 
@@ -115,7 +118,12 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
     order, ``rank``) and the 13 cells after it in (z, y, x) order, so each same-level pair is met
     once; a periodic level with fewer than 3 cells along z, where +1 and -1 are one cell, scans all
     27 cells and keeps j > i instead. Larger levels are scanned in full from the smaller particle.
+
+    ``extra[i]`` > 0 (a wider skin, ``extra_max`` the largest): such a particle lists all its pairs itself, from every
+    level's cells within its reach (:func:`_scan_wide`; with another wide one only when it has the lower index), and
+    the others skip it.
     """
+    any_wide = extra_max > 0.0
     for kb in prange(blocks.size):
         b = blocks[kb]
         w = write_lo[block_bounds[b]] if exact else write_lo[b]
@@ -124,6 +132,11 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
             li = level[i]
             xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
             ri = radius[i]
+            if any_wide and extra[i] > 0.0:
+                w, counts[i] = _scan_wide(i, xi, yi, zi, ri, skin, n_levels, los, hs, dims, starts_off, cells_off,
+                                          cell_start_all, cell_particles_all, cell_xyzr, periodic_z, zlo, lz,
+                                          level_rmax, extra, extra_max, w, w_end, pair_j)
+                continue
             out = 0
             for lj in range(li, n_levels):
                 nx, ny, nz = dims[lj, 0], dims[lj, 1], dims[lj, 2]
@@ -176,11 +189,63 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
                                 dz = nearest_image(dz, lz)
                             cut = ri + cell_xyzr[kk, 3] + skin
                             if dx * dx + dy * dy + dz * dz < cut * cut:
+                                if any_wide and extra[cell_particles_all[kk]] > 0.0:
+                                    continue  # the wide one lists it
                                 if w < w_end:
                                     pair_j[w] = cell_particles_all[kk]
                                 w += 1
                                 out += 1
             counts[i] = out
+
+
+@njit(cache=True, error_model="numpy")
+def _scan_wide(i, xi, yi, zi, ri, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
+               cell_particles_all, cell_xyzr, periodic_z, zlo, lz, level_rmax, extra, extra_max, w, w_end, pair_j):
+    """The pairs of a particle with a wider skin (``extra[i]`` > 0), from the cells of every level within its reach
+    r_i + r_max,l + skin + extra_i + extra_max; returns (write cursor, pairs found). A pair with another wide
+    particle is listed from the lower index."""
+    ei = extra[i]
+    out = 0
+    for lj in range(n_levels):
+        nx, ny, nz = dims[lj, 0], dims[lj, 1], dims[lj, 2]
+        reach = ri + level_rmax[lj] + skin + ei + extra_max
+        x_lo = max(int(math.floor((xi - reach - los[lj, 0]) / hs[lj, 0])), 0)
+        x_hi = min(int(math.floor((xi + reach - los[lj, 0]) / hs[lj, 0])), nx - 1)
+        y_lo = max(int(math.floor((yi - reach - los[lj, 1]) / hs[lj, 1])), 0)
+        y_hi = min(int(math.floor((yi + reach - los[lj, 1]) / hs[lj, 1])), ny - 1)
+        if periodic_z:
+            z_lo = int(math.floor((zi - reach - zlo) / hs[lj, 2]))
+            z_hi = int(math.floor((zi + reach - zlo) / hs[lj, 2]))
+            if z_hi - z_lo + 1 >= nz:  # the reach spans the period: each cell once
+                z_lo, z_hi = 0, nz - 1
+        else:
+            z_lo = max(int(math.floor((zi - reach - los[lj, 2]) / hs[lj, 2])), 0)
+            z_hi = min(int(math.floor((zi + reach - los[lj, 2]) / hs[lj, 2])), nz - 1)
+        if x_lo > x_hi or y_lo > y_hi:
+            continue
+        base = starts_off[lj]
+        for cz in range(z_lo, z_hi + 1):
+            ccz = _wrap(cz, nz) if periodic_z else cz
+            for ccy in range(y_lo, y_hi + 1):
+                c_row = (ccz * ny + ccy) * nx
+                for k in range(cell_start_all[base + c_row + x_lo], cell_start_all[base + c_row + x_hi + 1]):
+                    kk = cells_off[lj] + k
+                    j = cell_particles_all[kk]
+                    ej = extra[j]
+                    if j == i or (ej > 0.0 and j < i):
+                        continue
+                    dx = cell_xyzr[kk, 0] - xi
+                    dy = cell_xyzr[kk, 1] - yi
+                    dz = cell_xyzr[kk, 2] - zi
+                    if periodic_z:
+                        dz = nearest_image(dz, lz)
+                    cut = ri + cell_xyzr[kk, 3] + skin + (ei + ej)
+                    if dx * dx + dy * dy + dz * dz < cut * cut:
+                        if w < w_end:
+                            pair_j[w] = j
+                        w += 1
+                        out += 1
+    return w, out
 
 
 @njit(cache=True, parallel=True)
@@ -213,17 +278,25 @@ SEARCH_BLOCK = 512  # particles per block of the search (each block writes its o
 SEARCH_HEADROOM = 1.25  # one-pass search: room per block for this share above the expected pairs
 
 
-def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_pairs=None):
+def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_pairs=None, particle_skin=None):
     """Half neighbour list of all pairs closer than r_i + r_j + skin. Returns (pair_start, pair_j).
 
     With ``expected_pairs`` (per particle, e.g. its count in the last list) the search runs once,
     each block of particles writing into room for SEARCH_HEADROOM times its expected pairs, and
     only the blocks that found more are searched again; without it, a counting pass comes first.
-    Either way the list is the same.
+    Either way the list is the same. ``particle_skin``: each particle's own skin s_i >= ``skin`` (m); the
+    pairs are then those closer than r_i + r_j + (s_i + s_j) / 2 (the grids stay sized for ``skin``).
     """
     n = pos.shape[0]
     if n == 0:
         return np.zeros(1, np.int64), np.zeros(0, PAIR_INDEX)
+    if particle_skin is None:
+        extra, extra_max = np.zeros(1), 0.0
+    else:
+        extra = 0.5 * (np.asarray(particle_skin, float) - skin)
+        if extra.shape != (n,) or not np.all(extra >= 0.0):
+            raise ValueError(f"particle_skin must hold one skin >= skin = {skin!r} m per particle")
+        extra_max = float(extra.max())
     level, level_rmax = particle_levels(radius)
     n_levels = level_rmax.size
     lo, hi = bounding_box(pos)
@@ -264,7 +337,7 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_
     for lv in range(n_levels):
         _gather_cells(pos, radius, cells[lv], starts[lv], cells_off[lv], cell_xyzr, rank)
     grid = (pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz)
+            cell_particles_all, cell_xyzr, rank, periodic_z, zlo, lz, level_rmax, extra, extra_max)
     block_bounds = np.minimum(np.arange(0, n + SEARCH_BLOCK, SEARCH_BLOCK, dtype=np.int64), n)
     n_blocks = block_bounds.size - 1
     all_blocks = np.arange(n_blocks, dtype=np.int64)

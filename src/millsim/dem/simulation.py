@@ -63,6 +63,8 @@ from millsim.dem.structures import Box, ContactTables, Model, PairContacts, Part
     WallGeometry, WallLoads
 from millsim.dem.walls import Cylinder, Floating, TriangleMesh, map_wall_slots
 
+SKIN_BY_SPEED_CAP = 2.0  # the widest skin of ``skin_by_speed``, in units of the skin (Simulation.particle_skins)
+
 
 class SimulationUnstable(RuntimeError):
     """The run went unstable; the message names the cause and a suggested time step."""
@@ -88,13 +90,18 @@ class Simulation:
     skin: neighbour-list skin (m); None takes the smallest particle radius (0.5 d_min; LIGGGHTS
         decks often use 0.25 d). With history pooled per contact a wider skin costs a few bytes per
         pair and halves the rebuilds (VALIDATION.md, case M).
+    skin_by_speed: give each particle, at every list build, a skin of its own, up to twice the skin for the fastest
+        tenth and at most in proportion to its speed (:meth:`particle_skins`). The list then
+        holds until some particle has moved half its own skin, which the fast few no longer set for all (case S:
+        a rebuild every 23 steps instead of 15; VALIDATION.md). False: one skin for all.
     max_overlap_fraction: a pair overlap beyond this fraction of the smaller radius stops the run
         (default 0.4: soft mill contacts at E = 1e8 Pa reach 15-20 % in impacts at 5 m/s by design).
     """
 
     def __init__(self, materials: Materials, contact: ContactModel | None = None, gravity=(0.0, 0.0, -9.81),
                  periodic_z=None, time_step=None, time_step_fraction=0.2, skin=None, max_overlap_fraction=0.4,
-                 wall_slots=3, event_buffer_size=100_000, placement_tolerance=0.01, check_every=200):
+                 wall_slots=3, event_buffer_size=100_000, placement_tolerance=0.01, check_every=200,
+                 skin_by_speed=True):
         self.materials = materials
         self.contact = contact or ContactModel()
         self.gravity = np.asarray(gravity, float)
@@ -120,9 +127,12 @@ class Simulation:
                 raise InputError(f"{name} = {value!r} is invalid: it must be a whole number >= 1")
         if skin is not None and not (skin > 0 and math.isfinite(skin)):
             raise InputError(f"skin = {skin!r} is invalid: it must be > 0 (m)")
+        if not isinstance(skin_by_speed, (bool, np.bool_)):
+            raise InputError(f"skin_by_speed = {skin_by_speed!r} is invalid: it must be True or False")
         self.requested_time_step = time_step
         self.time_step_fraction = time_step_fraction
         self.requested_skin = skin
+        self.skin_by_speed = bool(skin_by_speed)
         self.max_overlap_fraction = float(max_overlap_fraction)
         self.wall_slots = int(wall_slots)
         self.placement_tolerance = float(placement_tolerance)
@@ -458,7 +468,7 @@ class Simulation:
         n = len(st)
         # empty pools: no owner yet, the first rebuild lays them out
         self._pairs = PairContacts(np.zeros(n + 1, np.int64), np.zeros(0, np.int32), *empty_pool(N_HIST),
-                                   np.zeros(2, np.int64), st.position.copy())
+                                   np.zeros(2, np.int64), st.position.copy(), np.ones(1))
         self._wall_contacts = WallContacts(np.zeros(0, np.int64), np.zeros(0, np.int32),
                                            *empty_pool(WALL_POOL_WIDTH, min_free=WALL_POOL_MIN_FREE),
                                            np.zeros(2, np.int64), self.wall_slots, np.zeros(len(self.walls)),
@@ -479,10 +489,10 @@ class Simulation:
         # the mesh grids' finest level serves the smallest body, expected ones (fragments) included
         r_min = min([float(self.state.radius.min())] + [r for r, _ in self.expected_bodies])
         self._walls_r_max = r_max  # the largest body the mesh grids and periodic images were built for
-        self._walls_skin = self.skin  # the skin the meshes' list grids were built for
+        self._walls_skin = self._wall_list_skin()  # the skin the meshes' list grids were built for
         for w in self.walls:
             kind = wall_type_of(w)
-            packed = kind.pack(w, self.periodic_z, r_max, r_min, self.skin)
+            packed = kind.pack(w, self.periodic_z, r_max, r_min, self._walls_skin)
             if packed.triangles is not None:
                 packed.geom[G_MESH] = len(mesh_meta)  # the mesh's first (finest) grid row
                 for meta, start, tris in packed.grid:
@@ -532,8 +542,9 @@ class Simulation:
         self._pending_index = None
         # pairs: the new list takes the contacts of the old one, the pool is laid out again per chunk
         old = self._pairs
+        skins = self.particle_skins() if self.skin_by_speed else None
         start, pj = build_pairs(st.position, st.radius, self.skin, self.periodic_z is not None, zlo, zhi,
-                                self._expected_pairs(new_index, same_order))
+                                self._expected_pairs(new_index, same_order), skins)
         src, flip = map_pairs(old.start, old.j, old.row, new_index, start, pj)
         chunks = _balanced_chunks(start, self.n_threads)
         # free rows for the pairs that may start touching within a step or two (a bed placed
@@ -542,13 +553,18 @@ class Simulation:
                                           self.periodic_z is not None, zhi - zlo)
         pool = relayout(src, flip, start[chunks], old.hist, old.touch, ANTISYMMETRIC_COLUMNS, imminent,
                         PAIR_POOL_MIN_FREE)
-        self._pairs = PairContacts(start, pj, *pool, chunks, st.position.copy())
-        # walls: only particles that can reach a wall before the next rebuild get slots
+        # a particle with its own skin s_i may move s_i / 2 before the next rebuild
+        weight = np.ones(1) if skins is None else (self.skin / skins) ** 2
+        self._pairs = PairContacts(start, pj, *pool, chunks, st.position.copy(), weight)
+        # walls: only particles that can reach a wall before the next rebuild get slots; a particle with its own
+        # skin s_i reaches (s_i - skin) / 2 farther, as if its radius were that much larger
+        reach_radius = st.radius if skins is None else st.radius + 0.5 * (skins - self.skin)
         old = self._wall_contacts
         ns = self.wall_slots
         # a skin widened since the walls were packed outgrows their list grids: the grids are searched instead
-        lists_cover = self.skin <= self._walls_skin
-        near = near_wall_particles(st.position, st.radius, self.skin, self.model.walls, self._wall_kin, lists_cover)
+        lists_cover = self._wall_list_skin() <= self._walls_skin
+        near = near_wall_particles(st.position, reach_radius, self.skin, self.model.walls, self._wall_kin,
+                                   lists_cover)
         near_pos = np.full(n, -1, np.int64)
         near_pos[near] = np.arange(near.size)
         src = np.full(near.size * ns, -1, np.int64)
@@ -560,7 +576,7 @@ class Simulation:
         # a free row per near particle besides: a bed landing on a floor starts all its wall contacts at once
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
                         np.diff(wall_chunks), WALL_POOL_MIN_FREE)
-        lists = mesh_triangle_lists(st.position, st.radius, self.skin, near, self.model.walls, self._wall_kin,
+        lists = mesh_triangle_lists(st.position, reach_radius, self.skin, near, self.model.walls, self._wall_kin,
                                     self.periodic_z is not None, zlo, zhi - zlo,
                                     self.mesh_triangle_lists and lists_cover)
         self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy(),
@@ -575,6 +591,31 @@ class Simulation:
         self.n_rebuilds += 1
         if not in_run:
             self.rebuilds_by_cause["set_up_or_changed"] += 1
+
+    def particle_skins(self):
+        """Each particle's skin for the next list build with ``skin_by_speed`` (m): skin clip(|v_i| / v_ref, 1, 2),
+        with v_ref = max(v_max / 2, v_90) from the speeds now (v_90: the 90th percentile); None while no particle is
+        faster than v_ref (all have the skin).
+
+        A pair is listed within r_i + r_j + (s_i + s_j) / 2 and the list holds while each particle moves less than
+        s_i / 2: the fastest bodies (a mill's cataracting stream, where neighbours are few) get the wider skins, the
+        dense charge keeps its short lists, and at most a tenth of the particles are wider (a bed falling as one
+        keeps the one skin). At most twice the skin: a mesh's triangle lists take a periodic end's image for centres
+        within one skin of it, which covers a move of s_i / 2.
+        """
+        speed = np.sqrt(np.einsum("ij,ij->i", self.state.velocity, self.state.velocity))
+        if speed.size == 0:
+            return None
+        v_max = float(speed.max())
+        v_ref = max(0.5 * v_max, float(np.quantile(speed, 0.9)))
+        if not (v_max > v_ref and math.isfinite(v_max)):
+            return None
+        return self.skin * np.clip(speed / v_ref, 1.0, SKIN_BY_SPEED_CAP)
+
+    def _wall_list_skin(self):
+        """The skin the meshes' list grids must cover: a particle with its own skin reaches (s_i - skin) / 2 beyond
+        its radius plus the skin, at most (SKIN_BY_SPEED_CAP - 1) / 2 skins more."""
+        return self.skin * (0.5 * (1.0 + SKIN_BY_SPEED_CAP) if self.skin_by_speed else 1.0)
 
     def _expected_pairs(self, new_index, same_order=False):
         """Each particle's pairs in the last list, in the new order (the mean for new particles): they

@@ -155,7 +155,7 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     force, torque, mass, inertia = particles.force, particles.torque, particles.mass, particles.inertia
     fixed, particle_id = particles.fixed, particles.particle_id
-    pos_ref, gravity = pairs.reference_position, model.gravity
+    pos_ref, ref_weight, gravity = pairs.reference_position, pairs.reference_weight, model.gravity
     force_buf, torque_buf = buffers.force, buffers.torque
     wall_force_buf, wall_torque_buf = buffers.wall_force, buffers.wall_torque
     wall_kin, wall_force, wall_torque, wall_work = loads.kinematics, loads.force, loads.torque, loads.work
@@ -183,7 +183,7 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
             counters[C_REBUILD_WALL_MOTION] += 1
             return 0, STOP_REBUILD, n_events
     t0 = _now() if profile else 0.0
-    max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref)
+    max_d2 = first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref, ref_weight)
     if profile:
         timers[T_INTEGRATION] += _now() - t0
     for s in range(n_steps):
@@ -279,7 +279,7 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
             reason = STOP_DONE
         # the second half of this step and, unless the block ends here, the first half of the next
         max_d2 = finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt,
-                             fixed, pos_ref, reason < 0)
+                             fixed, pos_ref, ref_weight, reason < 0)
         if profile:
             timers[T_INTEGRATION] += _now() - t0
         if reason >= 0:

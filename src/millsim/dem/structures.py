@@ -56,6 +56,7 @@ PairContacts = namedtuple("PairContacts", [
     "hist", "touch", "pool_free", "pool_lo", "pool_n_free",  # the history pool (millsim.dem.pool)
     "chunks",  # particle ranges of the parallel loop, balanced by pairs
     "reference_position",  # (N, 3) positions at the last neighbour build, m
+    "reference_weight",  # (N,) (skin / s_i)^2 of particles with their own skin s_i, or (1,) where all have the skin
 ])
 
 WallContacts = namedtuple("WallContacts", [

@@ -1,0 +1,86 @@
+"""A skin per particle set by its speed: the rule, and a tumbling drum that misses no contact with it."""
+
+import math
+
+import numpy as np
+import pytest
+
+from millsim._validation import InputError
+from tests.dem.conftest import make_sim, steel
+from tests.dem.test_contact_pool import _touches_a_wall
+
+
+def test_a_particle_s_skin_grows_with_its_speed_to_twice_the_skin_for_the_fastest_tenth():
+    sim = make_sim(steel(), "hertz", skin=0.002)  # skin_by_speed is the default
+    speeds = np.concatenate([np.full(95, 0.5), [1.0, 2.0, 3.0, 4.0, 5.0]])
+    n = speeds.size
+    sim.add_particles(np.column_stack([0.02 * np.arange(n), np.zeros(n), np.zeros(n)]), 0.005, "steel",
+                      velocities=np.column_stack([np.zeros(n), speeds, np.zeros(n)]))
+    sim.run(steps=1)
+    # skin clip(v / v_ref, 1, 2) with v_ref = max(v_max / 2, v_90) = 2.5 m/s here
+    expected = np.clip(sim.state.velocity[:, 1] / 2.5, 1.0, 2.0)
+    np.testing.assert_allclose(sim.particle_skins(), 0.002 * expected, rtol=1e-12)
+    assert np.count_nonzero(expected > 1.0) == 3
+    sim.state.velocity[:] = (0.0, -3.0, 0.0)
+    assert sim.particle_skins() is None  # a charge falling as one keeps the one skin
+    sim.state.velocity[:] = 0.0
+    assert sim.particle_skins() is None  # and so does one at rest
+    with pytest.raises(InputError, match="skin_by_speed"):
+        make_sim(steel(), "hertz", skin_by_speed="yes")
+
+
+def _tumbling(skin_by_speed, lists=True, check=None):
+    from millsim.geometry import lifter_liner_mesh
+
+    # a charge thrown about a periodic lifter drum, sliding along z through its ends (gravity along the axis too)
+    sim = make_sim(steel(e=0.5, mu=0.5, mur=0.05, youngs=1e7), "hertz", rolling="epsd2", periodic_z=(0.0, 0.06),
+                   gravity=(0.0, -9.81, 3.0), skin_by_speed=skin_by_speed)
+    sim.mesh_triangle_lists = lists
+    sim.add_wall(lifter_liner_mesh(0.3, 0.06, 8, 0.02, 0.02, "wall", angular_speed=6.0, n_z=3))
+    rng = np.random.default_rng(5)
+    pos, rad = [], []
+    for x in np.arange(-0.1, 0.1, 0.021):
+        for y in np.arange(-0.12, 0.0, 0.021):
+            for z in (0.005, 0.025, 0.045):
+                if math.hypot(x, y) < 0.11:
+                    pos.append((x, y, z))
+                    rad.append(rng.uniform(0.005, 0.0095))
+    sim.add_particles(pos, rad, "steel", velocities=rng.normal(0.0, 0.5, (len(pos), 3)))
+    if check is not None:
+        sim.attach(check, 1e-9)  # after every step
+    sim.run(0.3)
+    return sim
+
+
+def test_a_tumbling_charge_with_skins_by_speed_misses_no_contact_and_rebuilds_less():
+    """At every step each touching pair is in the list and each particle touching the liner in the near-wall list;
+    the listed triangles give the grid search's contacts bit for bit (the lists cover the wider reach); the list
+    lasts longer than with one skin."""
+    missed_pairs, missed_walls, wide = [], [], []
+
+    def check(s):
+        st = s.state
+        d = st.position[:, None, :] - st.position[None, :, :]
+        d[..., 2] -= 0.06 * np.round(d[..., 2] / 0.06)
+        touching = np.linalg.norm(d, axis=-1) < st.radius[:, None] + st.radius[None, :]
+        i, j = np.nonzero(np.triu(touching, 1))
+        start, pj = s._pairs.start, s._pairs.j
+        listed = {(min(a, b), max(a, b)) for a in range(len(st)) for b in pj[start[a]:start[a + 1]].tolist()}
+        missed_pairs.extend(p for p in zip(i.tolist(), j.tolist()) if p not in listed)
+        near = set(s._wall_contacts.near.tolist())
+        # only a sphere past the lifter tips (0.13 m from the axis) can touch the liner
+        outer = np.flatnonzero(np.hypot(st.position[:, 0], st.position[:, 1]) > 0.13 - st.radius - 1e-3)
+        missed_walls.extend(k for k in outer.tolist() if k not in near and _touches_a_wall(s, k))
+        wide.append(s._pairs.reference_weight.size > 1 and np.count_nonzero(s._pairs.reference_weight < 1.0))
+
+    by_speed = _tumbling(True, check=check)
+    assert missed_pairs == [] and missed_walls == []
+    assert by_speed.wall_contacts_lost == 0 and by_speed.wall_contact_overflow == 0
+    assert by_speed.pair_contacts_dropped == 0
+    assert max(wide) > 10  # some particles had the wider skins
+    searched = _tumbling(True, lists=False)
+    assert by_speed._wall_contacts.listed.any() and not searched._wall_contacts.listed.any()
+    assert np.array_equal(by_speed.state.position, searched.state.position)
+    assert np.array_equal(by_speed.wall_torque, searched.wall_torque) and by_speed.wall_torque[0, 2] != 0.0
+    one_skin = _tumbling(False)
+    assert by_speed.n_rebuilds < 0.85 * one_skin.n_rebuilds
