@@ -151,3 +151,34 @@ def test_the_kernel_profile_accounts_for_the_step_loop_and_is_off_by_default():
     assert set(prof) == {"pairs", "walls", "events", "integration", "rebuild"}
     assert prof["pairs"] > 0 and prof["walls"] > 0 and prof["integration"] > 0
     assert 0 < sum(prof.values()) <= wall
+
+
+def _settling_bed():
+    from millsim.dem import Plane
+    from tests.dem.test_contact_pool import touching_lattice
+
+    sim = make_sim(steel(e=0.5, mu=0.3), "hertz", gravity=(0.0, 0.0, -9.81))
+    sim.add_wall(Plane((0, 0, -R), (0, 0, 1), "wall"))
+    sim.add_particles(touching_lattice(6), R, "steel")
+    return sim
+
+
+def test_the_state_s_forces_held_in_the_first_force_buffer_are_the_whole_sum_and_survive_a_restore():
+    whole, restored = _settling_bed(), _settling_bed()
+    whole.run(0.01)
+    whole.run(0.01)
+    restored.run(0.01)
+    # a checkpoint restored gives the state arrays of its own, no longer the buffer's
+    restored.state.force = restored.state.force.copy()
+    restored.state.torque = restored.state.torque.copy()
+    restored.run(0.01)
+    for name in ("position", "velocity", "angular_velocity", "force", "torque"):
+        assert np.array_equal(getattr(whole.state, name), getattr(restored.state, name)), name
+    assert np.shares_memory(restored.state.force, restored._buffers.force)
+    # pair forces cancel: the particles' forces sum to minus the plane's load (pair and wall buffers both in)
+    np.testing.assert_allclose(whole.state.force.sum(axis=0), -whole.wall_force[0], rtol=1e-9, atol=1e-9)
+    assert whole.wall_force[0, 2] < -0.5 * 216 * whole.state.mass[0] * 9.81  # the bed rests on the plane
+    arrays = [a for a in (*whole._pairs, *whole._wall_contacts, whole._buffers.force, whole._buffers.torque)
+              if isinstance(a, np.ndarray)]
+    separate = whole.state.nbytes() + sum(a.nbytes for a in arrays)
+    assert separate - whole.memory_bytes() == 48 * 216  # the state's forces counted once

@@ -527,7 +527,9 @@ def _drift(pos, pos_ref, ref_weight, dt, i, vx, vy, vz):
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed, pos_ref, ref_weight):
-    """Velocity Verlet, first half: v += (F/m + g) dt/2, x += v dt, omega += T/I dt/2.
+    """Velocity Verlet, first half: v += (F/m + g) dt/2, x += v dt, omega += T/I dt/2; F and T are then
+    set to zero in ``force``/``torque``, which may be the first chunk's force buffer (Simulation shares it
+    with the state) and which :func:`finish_step` fills again at the block's end.
 
     Returns the largest squared displacement since the last neighbour build (pos_ref), each weighted by
     ``ref_weight`` (:func:`_drift`); NaN if any.
@@ -538,10 +540,13 @@ def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed
     for c in prange(n_parts):
         m = 0.0
         for i in range(c * n // n_parts, (c + 1) * n // n_parts):
+            fx, fy, fz = force[i, 0], force[i, 1], force[i, 2]
+            tx, ty, tz = torque[i, 0], torque[i, 1], torque[i, 2]
+            force[i, 0] = force[i, 1] = force[i, 2] = 0.0
+            torque[i, 0] = torque[i, 1] = torque[i, 2] = 0.0
             if fixed[i]:
                 continue
-            ax, ay, az, bx, by, bz = _half_kicks(mass, inertia, gravity, dt, i, force[i, 0], force[i, 1],
-                                                 force[i, 2], torque[i, 0], torque[i, 1], torque[i, 2])
+            ax, ay, az, bx, by, bz = _half_kicks(mass, inertia, gravity, dt, i, fx, fy, fz, tx, ty, tz)
             vx, vy, vz = vel[i, 0] + ax, vel[i, 1] + ay, vel[i, 2] + az
             vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vz
             omega[i, 0] += bx
@@ -559,7 +564,8 @@ def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, ine
                 ref_weight, go_on):
     """The end of a step in one pass over the particles: F = sum of the per-chunk buffers (left zero for
     the next step), the second half-kick, and, if ``go_on``, the first half of the next step
-    (the same half-kick again, then the drift); otherwise F and T are stored in ``force``/``torque``.
+    (the same half-kick again, then the drift); otherwise F and T are stored in ``force``/``torque``
+    (which may be buffer 0: Simulation shares it with the state, 48 B per particle less memory).
 
     One pass instead of three (sum the buffers, second half, first half): the particle arrays are
     streamed once. Wall forces are added into buffer 0 beforehand. Returns the largest squared
@@ -584,7 +590,8 @@ def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, ine
                 torque_buf[b, i, 0] = torque_buf[b, i, 1] = torque_buf[b, i, 2] = 0.0
             if not go_on:
                 # the state keeps the forces for the next block's first half and for loggers; within
-                # a block they live in registers only (48 B per particle and step less traffic)
+                # a block they live in registers only (48 B per particle and step less traffic). Written
+                # after the buffers are emptied: ``force`` may be buffer 0 itself
                 force[i, 0], force[i, 1], force[i, 2] = fx, fy, fz
                 torque[i, 0], torque[i, 1], torque[i, 2] = tx, ty, tz
             if fixed[i]:

@@ -588,6 +588,7 @@ class Simulation:
             force, torque = np.zeros((nb, n, 3)), np.zeros((nb, n, 3))
         nw = max(len(self.walls), 1)
         self._buffers = StepBuffers(force, torque, np.zeros((n_chunks, nw, 3)), np.zeros((n_chunks, nw, 3)))
+        self._share_force_buffer()
         self.n_rebuilds += 1
         if not in_run:
             self.rebuilds_by_cause["set_up_or_changed"] += 1
@@ -705,10 +706,12 @@ class Simulation:
         st = self.state
         done_total = 0
         counters = np.zeros(N_COUNTERS, np.int64)
-        # the step leaves the per-chunk force buffers zero (finish_step); a state restored from elsewhere
-        # (an older checkpoint) may not have, so they are cleared once per call, not per step
-        self._buffers.force.fill(0.0)
-        self._buffers.torque.fill(0.0)
+        # the step leaves the per-chunk force buffers zero (finish_step) but the first, which holds the state's
+        # forces; a state restored from elsewhere (an older checkpoint) may not have, so they are set once per
+        # call, not per step
+        self._share_force_buffer()
+        self._buffers.force[1:].fill(0.0)
+        self._buffers.torque[1:].fill(0.0)
         while done_total < n_steps:
             # the particle arrays are replaced by sorting and removal, so their view is taken per block
             particles = Particles(st.position, st.velocity, st.angular_velocity, st.force, st.torque, st.radius,
@@ -828,10 +831,31 @@ class Simulation:
         return {names[k]: float(self._kernel_seconds[k]) for k in range(N_TIMERS)}
 
     def memory_bytes(self):
-        """Bytes held in particle, neighbour, history and buffer arrays."""
+        """Bytes held in particle, neighbour, history and buffer arrays (the forces the state shares with the
+        first force buffer counted once)."""
         arrays = [a for a in (*self._pairs, *self._wall_contacts, self._buffers.force, self._buffers.torque)
                   if isinstance(a, np.ndarray)]
-        return self.state.nbytes() + sum(a.nbytes for a in arrays)
+        shared = self.state.force.nbytes + self.state.torque.nbytes if self._forces_shared() else 0
+        return self.state.nbytes() + sum(a.nbytes for a in arrays) - shared
+
+    def _forces_shared(self):
+        st, buf = self.state, self._buffers
+        return buf is not None and st.force.base is buf.force and st.torque.base is buf.torque
+
+    def _share_force_buffer(self):
+        """Make the state's force and torque the first chunk's buffer (a view of it), their values kept.
+
+        Within a block the state's forces are not read: the first half-kick takes them and empties them
+        (``first_half``), the step sums the chunks' buffers, and the block's last step stores the sum back
+        (``finish_step``). So buffer 0 can hold them, 48 B per particle less. Sorting, removal or a restored
+        checkpoint give the state arrays of its own; they are shared again here, at each rebuild and run.
+        """
+        st, buf = self.state, self._buffers
+        if buf.force.shape[0] == 0 or buf.force.shape[1] != len(st) or self._forces_shared():
+            return
+        buf.force[0] = st.force
+        buf.torque[0] = st.torque
+        st.force, st.torque = buf.force[0], buf.torque[0]
 
 
 def _balanced_chunks(pair_start, n_chunks):
