@@ -24,6 +24,25 @@ def test_a_bed_placed_touching_starts_every_contact_in_the_first_step():
     assert sim.n_contacts() == 3 * n_side**2 * (n_side - 1)  # the lattice's nearest-neighbour bonds
 
 
+@pytest.mark.parametrize("in_use, about_to_touch, extra", [
+    (0, 1000, 1000),  # a bed placed touching: room for all its contacts, the minimum of 256 besides
+    (9000, 1000, 0),  # a moving charge: its headroom of 2250 rows holds them
+    (4000, 2000, 1256),  # headroom 1000: the larger, 2000 + 256, is given
+])
+def test_a_pool_segment_gets_the_larger_of_its_headroom_and_the_contacts_about_to_start(in_use, about_to_touch,
+                                                                                       extra):
+    from millsim.dem.pool import PAIR_POOL_MIN_FREE, imminent_pair_contacts
+
+    n = in_use + about_to_touch + 1  # a chain of touching spheres, each listing its right neighbour
+    pos = np.column_stack([2 * R * np.arange(n), np.zeros(n), np.zeros(n)])
+    start = np.concatenate([np.arange(n), [n - 1]]).astype(np.int64)
+    pj = np.arange(1, n).astype(np.int32)
+    src = np.where(np.arange(n - 1) < in_use, 0, -1).astype(np.int64)
+    got = imminent_pair_contacts(pos, np.full(n, R), start, pj, src, np.array([0, n], np.int64), 1e-6, False, 0.0,
+                                 PAIR_POOL_MIN_FREE)
+    assert got.tolist() == [extra]
+
+
 def test_history_survives_any_number_of_rebuilds():
     # a sphere pressed on a plane by gravity and dragged sideways at constant speed sticks and then
     # slides: with a skin so small that the list is rebuilt every few steps the tangential spring

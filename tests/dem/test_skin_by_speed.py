@@ -77,6 +77,7 @@ def test_a_tumbling_charge_with_skins_by_speed_misses_no_contact_and_rebuilds_le
     assert missed_pairs == [] and missed_walls == []
     assert by_speed.wall_contacts_lost == 0 and by_speed.wall_contact_overflow == 0
     assert by_speed.pair_contacts_dropped == 0
+    assert by_speed.rebuilds_by_cause["pair_pool"] == 0 and by_speed.rebuilds_by_cause["wall_pool"] == 0
     assert max(wide) >= 5  # some particles had the wider skins (at most a tenth: 12 of the 123)
     searched = _tumbling(True, lists=False)
     assert by_speed._wall_contacts.listed.any() and not searched._wall_contacts.listed.any()

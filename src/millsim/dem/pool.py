@@ -45,6 +45,12 @@ def pool_give(free, lo, n_free, c, row):
 
 
 @njit(cache=True)
+def segment_headroom(used, min_free):
+    """Free rows a segment gets beyond its ``used`` rows at a rebuild: a POOL_HEADROOM share, at least ``min_free``."""
+    return max(min_free, int(POOL_HEADROOM * used))
+
+
+@njit(cache=True)
 def pool_low(n_free, min_free):
     """True when some segment has fewer than ``min_free / 4`` free rows left."""
     for c in range(n_free.size):
@@ -73,7 +79,7 @@ def relayout(src_row, flip, q_bounds, old_rows, old_touch, antisymmetric_cols, e
         used[c] = k
     lo = np.zeros(n_chunks + 1, np.int64)
     for c in range(n_chunks):
-        lo[c + 1] = lo[c] + used[c] + max(min_free, int(POOL_HEADROOM * used[c])) + extra_free[c]
+        lo[c + 1] = lo[c] + used[c] + segment_headroom(used[c], min_free) + extra_free[c]
     width = old_rows.shape[1]
     rows = np.zeros((lo[n_chunks], width))
     touch = np.zeros(lo[n_chunks], np.int8)
@@ -111,15 +117,24 @@ def empty_pool(width, n_chunks=1, min_free=PAIR_POOL_MIN_FREE):
 
 
 @njit(cache=True, parallel=True)
-def imminent_pair_contacts(pos, radius, pair_start, pair_j, src_row, chunk_bounds, gap, periodic_z, lz):
-    """Per chunk, the listed pairs without history whose surfaces are closer than ``gap`` (m)."""
+def imminent_pair_contacts(pos, radius, pair_start, pair_j, src_row, chunk_bounds, gap, periodic_z, lz, min_free):
+    """Per chunk, the free rows needed beyond the segment's headroom (:func:`segment_headroom`) by the listed
+    pairs without history whose surfaces are closer than ``gap`` (m), with ``min_free`` rows left over.
+
+    A bed placed touching starts all of those in its first step, so its segments get room for them and
+    ``min_free`` more; in a moving charge about as many contacts end as start, and the headroom, which
+    serves the contacts starting over the list's life, covers them: a segment needs the larger of the two,
+    not their sum.
+    """
     n_chunks = chunk_bounds.size - 1
     out = np.zeros(n_chunks, np.int64)
     for c in prange(n_chunks):
         k = 0
+        used = 0
         for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
             for p in range(pair_start[i], pair_start[i + 1]):
                 if src_row[p] >= 0:
+                    used += 1
                     continue
                 j = pair_j[p]
                 dx = pos[i, 0] - pos[j, 0]
@@ -130,5 +145,5 @@ def imminent_pair_contacts(pos, radius, pair_start, pair_j, src_row, chunk_bound
                 cut = radius[i] + radius[j] + gap
                 if dx * dx + dy * dy + dz * dz < cut * cut:
                     k += 1
-        out[c] = k
+        out[c] = max(0, k + min_free - segment_headroom(used, min_free))
     return out

@@ -548,9 +548,9 @@ class Simulation:
         src, flip = map_pairs(old.start, old.j, old.row, new_index, start, pj)
         chunks = _balanced_chunks(start, self.n_threads)
         # free rows for the pairs that may start touching within a step or two (a bed placed
-        # touching starts them all at once); later contacts start a few at a time
+        # touching starts them all at once), where the headroom does not already hold them
         imminent = imminent_pair_contacts(st.position, st.radius, start, pj, src, chunks, 0.01 * self.skin,
-                                          self.periodic_z is not None, zhi - zlo)
+                                          self.periodic_z is not None, zhi - zlo, PAIR_POOL_MIN_FREE)
         pool = relayout(src, flip, start[chunks], old.hist, old.touch, ANTISYMMETRIC_COLUMNS, imminent,
                         PAIR_POOL_MIN_FREE)
         # a particle with its own skin s_i may move s_i / 2 before the next rebuild
