@@ -24,6 +24,21 @@ def test_a_bed_placed_touching_starts_every_contact_in_the_first_step():
     assert sim.n_contacts() == 3 * n_side**2 * (n_side - 1)  # the lattice's nearest-neighbour bonds
 
 
+def _chain(in_use, free_pairs, gap, speed):
+    """A chain of spheres along x, each listing its right neighbour: the first ``in_use`` pairs touching (with a
+    history row), the other ``free_pairs`` without a row, their surfaces ``gap`` apart, the odd spheres moving
+    at ``speed`` along y."""
+    n = in_use + free_pairs + 1
+    x = np.concatenate([2 * R * np.arange(in_use + 1), 2 * R * in_use + (2 * R + gap) * np.arange(1, free_pairs + 1)])
+    pos = np.column_stack([x, np.zeros(n), np.zeros(n)])
+    vel = np.zeros((n, 3))
+    vel[1::2, 1] = speed
+    start = np.concatenate([np.arange(n), [n - 1]]).astype(np.int64)
+    pj = np.arange(1, n).astype(np.int32)
+    src = np.where(np.arange(n - 1) < in_use, 0, -1).astype(np.int64)
+    return pos, vel, np.full(n, R), start, pj, src, np.array([0, n], np.int64)
+
+
 @pytest.mark.parametrize("in_use, about_to_touch, extra", [
     (0, 1000, 1000),  # a bed placed touching: room for all its contacts, the minimum of 256 besides
     (9000, 1000, 0),  # a moving charge: its headroom of 2250 rows holds them
@@ -33,13 +48,20 @@ def test_a_pool_segment_gets_the_larger_of_its_headroom_and_the_contacts_about_t
                                                                                        extra):
     from millsim.dem.pool import PAIR_POOL_MIN_FREE, imminent_pair_contacts
 
-    n = in_use + about_to_touch + 1  # a chain of touching spheres, each listing its right neighbour
-    pos = np.column_stack([2 * R * np.arange(n), np.zeros(n), np.zeros(n)])
-    start = np.concatenate([np.arange(n), [n - 1]]).astype(np.int64)
-    pj = np.arange(1, n).astype(np.int32)
-    src = np.where(np.arange(n - 1) < in_use, 0, -1).astype(np.int64)
-    got = imminent_pair_contacts(pos, np.full(n, R), start, pj, src, np.array([0, n], np.int64), 1e-6, False, 0.0,
+    got = imminent_pair_contacts(*_chain(in_use, about_to_touch, 0.0, 0.0), 1e-6, 1e-4, False, 0.0,
                                  PAIR_POOL_MIN_FREE)
+    assert got.tolist() == [extra]
+
+
+@pytest.mark.parametrize("speed, extra", [
+    (0.0, 0),  # at rest 10 micrometres apart: none can touch, the minimum of 256 alone
+    (0.08, 0),  # 1 micrometre of round-off allowed, 0.08 m/s x 1e-4 s = 8 more: none closes its gap in time
+    (0.10, 1000),  # 1 + 10 micrometres: all of them may
+])
+def test_pairs_count_as_about_to_touch_when_their_relative_speed_can_close_the_gap(speed, extra):
+    from millsim.dem.pool import PAIR_POOL_MIN_FREE, imminent_pair_contacts
+
+    got = imminent_pair_contacts(*_chain(0, 1000, 1e-5, speed), 1e-6, 1e-4, False, 0.0, PAIR_POOL_MIN_FREE)
     assert got.tolist() == [extra]
 
 

@@ -24,6 +24,8 @@ POOL_HEADROOM = 0.25  # free rows per segment after a rebuild, as a share of its
 PAIR_POOL_MIN_FREE = 256  # ... this many for pairs (few segments: one per thread)
 WALL_POOL_MIN_FREE = 64  # ... and this many for walls (8 segments per thread)
 # a segment with fewer free rows than a quarter of its minimum asks for a rebuild at the end of the step
+IMMINENT_STEPS = 2  # a rebuild's pairs that may touch within this many steps get rows beyond the headroom, ...
+IMMINENT_GAP_SKINS = 1e-3  # ... and those closer than this share of the skin (touching but for round-off)
 
 
 @njit(cache=True, inline="always")
@@ -117,14 +119,16 @@ def empty_pool(width, n_chunks=1, min_free=PAIR_POOL_MIN_FREE):
 
 
 @njit(cache=True, parallel=True)
-def imminent_pair_contacts(pos, radius, pair_start, pair_j, src_row, chunk_bounds, gap, periodic_z, lz, min_free):
+def imminent_pair_contacts(pos, vel, radius, pair_start, pair_j, src_row, chunk_bounds, gap, horizon, periodic_z, lz,
+                           min_free):
     """Per chunk, the free rows needed beyond the segment's headroom (:func:`segment_headroom`) by the listed
-    pairs without history whose surfaces are closer than ``gap`` (m), with ``min_free`` rows left over.
+    pairs without history that may touch within ``horizon`` (s), with ``min_free`` rows left over.
 
-    A bed placed touching starts all of those in its first step, so its segments get room for them and
-    ``min_free`` more; in a moving charge about as many contacts end as start, and the headroom, which
-    serves the contacts starting over the list's life, covers them: a segment needs the larger of the two,
-    not their sum.
+    A pair counts when its surface gap is below ``gap`` + |v_i - v_j| ``horizon`` (m): the relative speed bounds
+    the closing speed, and ``gap`` takes the pairs that touch but for round-off (a bed placed touching starts all
+    of those in its first step). The pairs of a charge at rest, however close, do not count. In a moving charge
+    about as many contacts end as start, and the headroom, which serves the contacts starting over the list's
+    life, covers them: a segment needs the larger of the two, not their sum.
     """
     n_chunks = chunk_bounds.size - 1
     out = np.zeros(n_chunks, np.int64)
@@ -142,7 +146,10 @@ def imminent_pair_contacts(pos, radius, pair_start, pair_j, src_row, chunk_bound
                 dz = pos[i, 2] - pos[j, 2]
                 if periodic_z:
                     dz = nearest_image(dz, lz)
-                cut = radius[i] + radius[j] + gap
+                du = vel[i, 0] - vel[j, 0]
+                dv = vel[i, 1] - vel[j, 1]
+                dw = vel[i, 2] - vel[j, 2]
+                cut = radius[i] + radius[j] + gap + np.sqrt(du * du + dv * dv + dw * dw) * horizon
                 if dx * dx + dy * dy + dz * dz < cut * cut:
                     k += 1
         out[c] = max(0, k + min_free - segment_headroom(used, min_free))

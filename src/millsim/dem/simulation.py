@@ -52,8 +52,8 @@ from millsim.dem.layout import (
 )
 from millsim.dem.materials import ContactModel, Materials
 from millsim.dem.neighbor import bounding_box, build_pairs, map_pairs
-from millsim.dem.pool import PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, empty_pool, imminent_pair_contacts, \
-    relayout
+from millsim.dem.pool import IMMINENT_GAP_SKINS, IMMINENT_STEPS, PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, \
+    empty_pool, imminent_pair_contacts, relayout
 from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
 from millsim.dem.state import ParticleState
 from millsim.dem.step import C_EVENT_FULL_SCANS, C_PAIR_CONTACTS_DROPPED, C_REBUILD_DISPLACEMENT, C_REBUILD_PAIR_POOL, \
@@ -549,7 +549,8 @@ class Simulation:
         chunks = _balanced_chunks(start, self.n_threads)
         # free rows for the pairs that may start touching within a step or two (a bed placed
         # touching starts them all at once), where the headroom does not already hold them
-        imminent = imminent_pair_contacts(st.position, st.radius, start, pj, src, chunks, 0.01 * self.skin,
+        imminent = imminent_pair_contacts(st.position, st.velocity, st.radius, start, pj, src, chunks,
+                                          IMMINENT_GAP_SKINS * self.skin, IMMINENT_STEPS * self.time_step,
                                           self.periodic_z is not None, zhi - zlo, PAIR_POOL_MIN_FREE)
         pool = relayout(src, flip, start[chunks], old.hist, old.touch, ANTISYMMETRIC_COLUMNS, imminent,
                         PAIR_POOL_MIN_FREE)
