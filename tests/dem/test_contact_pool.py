@@ -65,6 +65,38 @@ def test_pairs_count_as_about_to_touch_when_their_relative_speed_can_close_the_g
     assert got.tolist() == [extra]
 
 
+@pytest.mark.parametrize("touching, free, extra", [
+    (0, 1000, 1000),  # a bed landing on a floor: a row for each near particle, the minimum of 64 besides
+    (900, 100, 0),  # a moving charge: its headroom of 225 rows holds the 100 not yet touching
+    (400, 600, 564),  # headroom 100: the larger, 600 + 64, is given
+])
+def test_a_wall_pool_segment_gets_the_larger_of_its_headroom_and_a_row_per_near_particle_not_touching(touching,
+                                                                                                   free, extra):
+    from millsim.dem.pool import WALL_POOL_MIN_FREE, imminent_wall_contacts
+
+    slots = 3
+    src = np.full((touching + free, slots), -1, np.int64)
+    src[:touching, 1] = np.arange(touching)  # one contact each, in the middle slot
+    got = imminent_wall_contacts(src.ravel(), np.array([0, touching + free], np.int64), slots, WALL_POOL_MIN_FREE)
+    assert got.tolist() == [extra]
+
+
+def test_a_bed_landing_on_a_floor_starts_every_wall_contact_in_one_step():
+    # a 40 x 40 layer released a tenth of the skin above a plane: all land in the same step, 100 in each of the
+    # wall pool's 16 segments, more than its minimum of 64
+    sim = make_sim(steel(e=0.5, mu=0.3, youngs=1e8), "hertz", gravity=(0, 0, -9.81), skin=R)
+    sim.add_wall(Plane((0, 0, 0), (0, 0, 1), "wall"))
+    g = np.arange(40) * 2.2 * R
+    xx, yy = np.meshgrid(g, g, indexing="ij")
+    sim.add_particles(np.column_stack([xx.ravel(), yy.ravel(), np.full(1600, 1.1 * R)]), R, "steel",
+                      velocities=np.tile([0.0, 0.0, -0.5], (1600, 1)))
+    sim.run(steps=1)
+    while sim.n_contacts() == 0 and sim.state.velocity[0, 2] < 0:
+        sim.run(steps=1)
+    assert sim.n_contacts() == 1600
+    assert sim.wall_contact_overflow == 0 and sim.wall_contacts_lost == 0
+
+
 def test_history_survives_any_number_of_rebuilds():
     # a sphere pressed on a plane by gravity and dragged sideways at constant speed sticks and then
     # slides: with a skin so small that the list is rebuilt every few steps the tangential spring

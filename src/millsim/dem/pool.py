@@ -154,3 +154,29 @@ def imminent_pair_contacts(pos, vel, radius, pair_start, pair_j, src_row, chunk_
                     k += 1
         out[c] = max(0, k + min_free - segment_headroom(used, min_free))
     return out
+
+
+@njit(cache=True)
+def imminent_wall_contacts(src_row, chunk_bounds, slots, min_free):
+    """Per chunk of near-wall particles (``chunk_bounds``, ``slots`` slots each, ``src_row`` the old row of each
+    slot, -1: none), the free rows needed beyond the segment's headroom by the near particles without a wall
+    contact, one each, with ``min_free`` rows left over.
+
+    A bed landing on a floor starts a contact for each of those in one step; a particle already touching a wall
+    starts its next contacts from the headroom, as a moving charge's contacts end about as fast as they start.
+    """
+    n_chunks = chunk_bounds.size - 1
+    out = np.zeros(n_chunks, np.int64)
+    for c in range(n_chunks):
+        used = 0
+        k = 0
+        for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
+            touching = 0
+            for q in range(i * slots, (i + 1) * slots):
+                if src_row[q] >= 0:
+                    touching += 1
+            used += touching
+            if touching == 0:
+                k += 1
+        out[c] = max(0, k + min_free - segment_headroom(used, min_free))
+    return out

@@ -53,7 +53,7 @@ from millsim.dem.layout import (
 from millsim.dem.materials import ContactModel, Materials
 from millsim.dem.neighbor import bounding_box, build_pairs, map_pairs
 from millsim.dem.pool import IMMINENT_GAP_SKINS, IMMINENT_STEPS, PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, \
-    empty_pool, imminent_pair_contacts, relayout
+    empty_pool, imminent_pair_contacts, imminent_wall_contacts, relayout
 from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
 from millsim.dem.state import ParticleState
 from millsim.dem.step import C_EVENT_FULL_SCANS, C_PAIR_CONTACTS_DROPPED, C_REBUILD_DISPLACEMENT, C_REBUILD_PAIR_POOL, \
@@ -574,9 +574,11 @@ class Simulation:
                                                   src, slot_wall)
         n_chunks = max(1, min(near.size, 8 * self.n_threads))
         wall_chunks = np.linspace(0, near.size, n_chunks + 1).astype(np.int64)
-        # a free row per near particle besides: a bed landing on a floor starts all its wall contacts at once
+        # a free row per near particle without a wall contact, where the headroom does not hold them: a bed
+        # landing on a floor starts all its wall contacts at once
+        imminent = imminent_wall_contacts(src, wall_chunks, ns, WALL_POOL_MIN_FREE)
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
-                        np.diff(wall_chunks), WALL_POOL_MIN_FREE)
+                        imminent, WALL_POOL_MIN_FREE)
         lists = mesh_triangle_lists(st.position, reach_radius, self.skin, near, self.model.walls, self._wall_kin,
                                     self.periodic_z is not None, zlo, zhi - zlo,
                                     self.mesh_triangle_lists and lists_cover)
