@@ -39,6 +39,25 @@ def _chain(in_use, free_pairs, gap, speed):
     return pos, vel, np.full(n, R), start, pj, src, np.array([0, n], np.int64)
 
 
+def test_contacts_that_start_beyond_the_pool_are_reported_and_get_rows_at_the_next_rebuild():
+    # 2025 pairs of spheres at rest a hundredth of the skin apart get no rows beyond the minimum at the first
+    # rebuild; then set moving towards each other (not at a rebuild), all start in one step
+    sim = make_sim(steel(e=0.5, mu=0.3, youngs=1e8), "hertz")
+    gap = 0.01 * R  # the skin is the smallest radius
+    x, y = np.meshgrid(np.arange(45) * 6 * R, np.arange(45) * 3 * R, indexing="ij")
+    left = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    right = left + (2 * R + gap, 0.0, 0.0)
+    ids = sim.add_particles(np.vstack([left, right]), R, "steel")
+    sim.run(steps=1)
+    speed = 0.75 * gap / sim.time_step  # each pair closes 1.5 gaps a step: all touch in the second step
+    sim.state.velocity[:, 0] = np.where(np.isin(sim.state.particle_id, ids[:2025]), speed, -speed)  # rows sorted
+    with pytest.warns(RuntimeWarning, match="skipped for a step"):
+        sim.run(steps=2)
+    assert 0 < sim.pair_contacts_dropped < 2025 and sim.rebuilds_by_cause["pair_pool"] >= 1
+    sim.run(steps=1)
+    assert sim.n_contacts() == 2025
+
+
 @pytest.mark.parametrize("in_use, about_to_touch, extra", [
     (0, 1000, 1000),  # a bed placed touching: room for all its contacts, the minimum of 256 besides
     (9000, 1000, 0),  # a moving charge: its headroom of 2250 rows holds them

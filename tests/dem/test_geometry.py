@@ -8,7 +8,7 @@ import pytest
 from millsim._validation import InputError
 from millsim.dem import Cylinder, Plane, TriangleMesh
 from millsim.dem.neighbor import build_pairs
-from tests.dem.conftest import make_sim, steel
+from tests.dem.conftest import make_sim, steel, tumbling_lifter_drum
 
 R = 0.005
 
@@ -295,22 +295,8 @@ def test_the_rebuilds_triangle_lists_give_the_grid_searchs_contacts_bit_for_bit(
     assert np.array_equal(listed.wall_torque, searched.wall_torque)
 
     def tumbling(lists):
-        from millsim.geometry import lifter_liner_mesh
-
-        # gravity along the axis too: the charge slides along z, through the periodic ends, against the liner
-        sim = make_sim(steel(e=0.5, mu=0.5, mur=0.05, youngs=1e7), "hertz", rolling="epsd2",
-                       periodic_z=(0.0, 0.06), gravity=(0.0, -9.81, 3.0))
+        sim = tumbling_lifter_drum(4.0, 0.3)
         sim.mesh_triangle_lists = lists
-        sim.add_wall(lifter_liner_mesh(0.3, 0.06, 8, 0.02, 0.02, "wall", angular_speed=4.0, n_z=3))
-        rng = np.random.default_rng(5)
-        pos, rad = [], []
-        for x in np.arange(-0.1, 0.1, 0.021):
-            for y in np.arange(-0.12, 0.0, 0.021):
-                for z in (0.005, 0.025, 0.045):
-                    if math.hypot(x, y) < 0.11:
-                        pos.append((x, y, z))
-                        rad.append(rng.uniform(0.005, 0.0095))
-        sim.add_particles(pos, rad, "steel", velocities=rng.normal(0.0, 0.3, (len(pos), 3)))
         sim.run(0.4)
         return sim
 

@@ -1,12 +1,10 @@
 """A skin per particle set by its speed: the rule, and a tumbling drum that misses no contact with it."""
 
-import math
-
 import numpy as np
 import pytest
 
 from millsim._validation import InputError
-from tests.dem.conftest import make_sim, steel
+from tests.dem.conftest import make_sim, steel, tumbling_lifter_drum
 from tests.dem.test_contact_pool import _touches_a_wall
 
 
@@ -30,22 +28,8 @@ def test_a_particle_s_skin_grows_with_its_speed_to_twice_the_skin_for_the_fastes
 
 
 def _tumbling(skin_by_speed, lists=True, check=None):
-    from millsim.geometry import lifter_liner_mesh
-
-    # a charge thrown about a periodic lifter drum, sliding along z through its ends (gravity along the axis too)
-    sim = make_sim(steel(e=0.5, mu=0.5, mur=0.05, youngs=1e7), "hertz", rolling="epsd2", periodic_z=(0.0, 0.06),
-                   gravity=(0.0, -9.81, 3.0), skin_by_speed=skin_by_speed)
+    sim = tumbling_lifter_drum(6.0, 0.5, skin_by_speed=skin_by_speed)
     sim.mesh_triangle_lists = lists
-    sim.add_wall(lifter_liner_mesh(0.3, 0.06, 8, 0.02, 0.02, "wall", angular_speed=6.0, n_z=3))
-    rng = np.random.default_rng(5)
-    pos, rad = [], []
-    for x in np.arange(-0.1, 0.1, 0.021):
-        for y in np.arange(-0.12, 0.0, 0.021):
-            for z in (0.005, 0.025, 0.045):
-                if math.hypot(x, y) < 0.11:
-                    pos.append((x, y, z))
-                    rad.append(rng.uniform(0.005, 0.0095))
-    sim.add_particles(pos, rad, "steel", velocities=rng.normal(0.0, 0.5, (len(pos), 3)))
     if check is not None:
         sim.attach(check, 1e-9)  # after every step
     sim.run(0.3)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from millsim.dem.detection import nearest_image
+from millsim.dem.detection import sphere_sphere
 
 POOL_HEADROOM = 0.25  # free rows per segment after a rebuild, as a share of its rows in use, and at least
 PAIR_POOL_MIN_FREE = 256  # ... this many for pairs (few segments: one per thread)
@@ -141,16 +141,12 @@ def imminent_pair_contacts(pos, vel, radius, pair_start, pair_j, src_row, chunk_
                     used += 1
                     continue
                 j = pair_j[p]
-                dx = pos[i, 0] - pos[j, 0]
-                dy = pos[i, 1] - pos[j, 1]
-                dz = pos[i, 2] - pos[j, 2]
-                if periodic_z:
-                    dz = nearest_image(dz, lz)
+                rsq = sphere_sphere(pos, i, j, periodic_z, lz)[3]
                 du = vel[i, 0] - vel[j, 0]
                 dv = vel[i, 1] - vel[j, 1]
                 dw = vel[i, 2] - vel[j, 2]
                 cut = radius[i] + radius[j] + gap + np.sqrt(du * du + dv * dv + dw * dw) * horizon
-                if dx * dx + dy * dy + dz * dz < cut * cut:
+                if rsq < cut * cut:
                     k += 1
         out[c] = max(0, k + min_free - segment_headroom(used, min_free))
     return out

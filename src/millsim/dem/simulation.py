@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import numba
@@ -739,8 +740,16 @@ class Simulation:
                 self._rebuild(in_run=True)
                 if self._profile:
                     self._kernel_seconds[T_REBUILD] += time.perf_counter() - t0
-        self.wall_contact_overflow += int(counters[C_WALL_CONTACTS_DROPPED])
-        self.pair_contacts_dropped += int(counters[C_PAIR_CONTACTS_DROPPED])
+        dropped_walls, dropped_pairs = int(counters[C_WALL_CONTACTS_DROPPED]), int(counters[C_PAIR_CONTACTS_DROPPED])
+        self.wall_contact_overflow += dropped_walls
+        self.pair_contacts_dropped += dropped_pairs
+        if dropped_pairs or dropped_walls:
+            warnings.warn(f"by t = {self.time:.6g} s {dropped_pairs} pair and {dropped_walls} wall contacts found no "
+                          f"free history row or wall slot and were skipped for a step: more contacts started at once "
+                          f"than the pools held (a row is made for them at the next step's rebuild), or a particle "
+                          f"touched more walls or triangles than wall_slots = {self.wall_slots}. Their forces started "
+                          f"late; pair_contacts_dropped and wall_contact_overflow count them", RuntimeWarning,
+                          stacklevel=3)
         self.event_full_scans += int(counters[C_EVENT_FULL_SCANS])
         for name, c in (("displacement", C_REBUILD_DISPLACEMENT), ("wall_motion", C_REBUILD_WALL_MOTION),
                         ("pair_pool", C_REBUILD_PAIR_POOL), ("wall_pool", C_REBUILD_WALL_POOL)):
