@@ -102,7 +102,7 @@ def test_a_wall_pool_segment_gets_the_larger_of_its_headroom_and_a_row_per_near_
 
 def test_a_bed_landing_on_a_floor_starts_every_wall_contact_in_one_step():
     # a 40 x 40 layer released a tenth of the skin above a plane: all land in the same step, 100 in each of the
-    # wall pool's 16 segments, more than its minimum of 64
+    # wall pool's 16 segments on two threads (200 in 8 on one), more than its minimum of 64
     sim = make_sim(steel(e=0.5, mu=0.3, youngs=1e8), "hertz", gravity=(0, 0, -9.81), skin=R)
     sim.add_wall(Plane((0, 0, 0), (0, 0, 1), "wall"))
     g = np.arange(40) * 2.2 * R
