@@ -164,9 +164,10 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0, profile=0.0):
 def profile_window(sim, duration):
     """Run ``duration`` s more with the step loop's per-kernel timers on: ns per particle-step of each part
     (pair forces, wall forces, events, integration, rebuilds) and of the rest (loggers, checks, Python)."""
+    sim.profile = True
+    sim.run(steps=1)  # the first timed block pays a one-time cost (some 35 ms) that is no kernel's
     n, steps0 = len(sim.state), sim.step
     before = sim.kernel_profile()
-    sim.profile = True
     t0 = time.perf_counter()
     sim.run(duration)
     wall = time.perf_counter() - t0
