@@ -58,6 +58,17 @@ def test_contacts_that_start_beyond_the_pool_are_reported_and_get_rows_at_the_ne
     assert sim.n_contacts() == 2025
 
 
+def _free_rows_beyond_headroom(in_use, imminent, min_free):
+    """The free rows a rebuild gives one pool segment with ``in_use`` rows and ``imminent`` contacts about to
+    start, less its headroom (a quarter of the rows in use, at least ``min_free``)."""
+    from millsim.dem.pool import relayout, segment_headroom
+
+    _, _, _, _, _, n_free = relayout(np.zeros(in_use, np.int64), np.zeros(in_use, np.int8),
+                                     np.array([0, in_use], np.int64), np.zeros((1, 4)), np.zeros(1, np.int8),
+                                     np.zeros(0, np.int64), np.asarray(imminent, np.int64), min_free)
+    return int(n_free[0]) - segment_headroom(in_use, min_free)
+
+
 @pytest.mark.parametrize("in_use, about_to_touch, extra", [
     (0, 1000, 1000),  # a bed placed touching: room for all its contacts, the minimum of 256 besides
     (9000, 1000, 0),  # a moving charge: its headroom of 2250 rows holds them
@@ -67,21 +78,21 @@ def test_a_pool_segment_gets_the_larger_of_its_headroom_and_the_contacts_about_t
                                                                                        extra):
     from millsim.dem.pool import PAIR_POOL_MIN_FREE, imminent_pair_contacts
 
-    got = imminent_pair_contacts(*_chain(in_use, about_to_touch, 0.0, 0.0), 1e-6, 1e-4, False, 0.0,
-                                 PAIR_POOL_MIN_FREE)
-    assert got.tolist() == [extra]
+    imminent = imminent_pair_contacts(*_chain(in_use, about_to_touch, 0.0, 0.0), 1e-6, 1e-4, False, 0.0)
+    assert imminent.tolist() == [about_to_touch]
+    assert _free_rows_beyond_headroom(in_use, imminent, PAIR_POOL_MIN_FREE) == extra
 
 
-@pytest.mark.parametrize("speed, extra", [
-    (0.0, 0),  # at rest 10 micrometres apart: none can touch, the minimum of 256 alone
+@pytest.mark.parametrize("speed, about_to_touch", [
+    (0.0, 0),  # at rest 10 micrometres apart: none can touch
     (0.08, 0),  # 1 micrometre of round-off allowed, 0.08 m/s x 1e-4 s = 8 more: none closes its gap in time
     (0.10, 1000),  # 1 + 10 micrometres: all of them may
 ])
-def test_pairs_count_as_about_to_touch_when_their_relative_speed_can_close_the_gap(speed, extra):
-    from millsim.dem.pool import PAIR_POOL_MIN_FREE, imminent_pair_contacts
+def test_pairs_count_as_about_to_touch_when_their_relative_speed_can_close_the_gap(speed, about_to_touch):
+    from millsim.dem.pool import imminent_pair_contacts
 
-    got = imminent_pair_contacts(*_chain(0, 1000, 1e-5, speed), 1e-6, 1e-4, False, 0.0, PAIR_POOL_MIN_FREE)
-    assert got.tolist() == [extra]
+    got = imminent_pair_contacts(*_chain(0, 1000, 1e-5, speed), 1e-6, 1e-4, False, 0.0)
+    assert got.tolist() == [about_to_touch]
 
 
 @pytest.mark.parametrize("touching, free, extra", [
@@ -96,8 +107,9 @@ def test_a_wall_pool_segment_gets_the_larger_of_its_headroom_and_a_row_per_near_
     slots = 3
     src = np.full((touching + free, slots), -1, np.int64)
     src[:touching, 1] = np.arange(touching)  # one contact each, in the middle slot
-    got = imminent_wall_contacts(src.ravel(), np.array([0, touching + free], np.int64), slots, WALL_POOL_MIN_FREE)
-    assert got.tolist() == [extra]
+    imminent = imminent_wall_contacts(src.ravel(), np.array([0, touching + free], np.int64), slots)
+    assert imminent.tolist() == [free]
+    assert _free_rows_beyond_headroom(touching, imminent, WALL_POOL_MIN_FREE) == extra
 
 
 def test_a_bed_landing_on_a_floor_starts_every_wall_contact_in_one_step():

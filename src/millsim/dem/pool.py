@@ -62,13 +62,15 @@ def pool_low(n_free, min_free):
 
 
 @njit(cache=True, parallel=True)
-def relayout(src_row, flip, q_bounds, old_rows, old_touch, antisymmetric_cols, extra_free, min_free):
+def relayout(src_row, flip, q_bounds, old_rows, old_touch, antisymmetric_cols, imminent, min_free):
     """Lay a pool out anew for owners q (pairs or wall slots) split into chunks by ``q_bounds``.
 
     ``src_row[q]`` is the old row of owner q (-1: none); ``flip[q]`` negates the antisymmetric
-    columns (a pair whose owner swapped i and j); ``extra_free[c]`` adds free rows to segment c
-    (contacts about to start: a bed placed touching starts all its contacts in one step); each
-    segment gets at least ``min_free`` and a POOL_HEADROOM share of its rows in use besides.
+    columns (a pair whose owner swapped i and j). Segment c gets, beyond its rows in use, the larger of
+    its headroom (:func:`segment_headroom`) and ``imminent[c]`` + ``min_free``, ``imminent[c]`` being the
+    contacts that may start at once (a bed placed touching starts all of them in one step; in a moving
+    charge about as many end as start, and the headroom, which serves the contacts starting over the
+    list's life, covers them: the larger of the two, not their sum).
     Returns (row_of_q, rows, touch, free, lo, n_free).
     """
     n_chunks = q_bounds.size - 1
@@ -81,7 +83,7 @@ def relayout(src_row, flip, q_bounds, old_rows, old_touch, antisymmetric_cols, e
         used[c] = k
     lo = np.zeros(n_chunks + 1, np.int64)
     for c in range(n_chunks):
-        lo[c + 1] = lo[c] + used[c] + segment_headroom(used[c], min_free) + extra_free[c]
+        lo[c + 1] = lo[c] + used[c] + max(segment_headroom(used[c], min_free), imminent[c] + min_free)
     width = old_rows.shape[1]
     rows = np.zeros((lo[n_chunks], width))
     touch = np.zeros(lo[n_chunks], np.int8)
@@ -119,26 +121,17 @@ def empty_pool(width, n_chunks=1, min_free=PAIR_POOL_MIN_FREE):
 
 
 @njit(cache=True, parallel=True)
-def imminent_pair_contacts(pos, vel, radius, pair_start, pair_j, src_row, chunk_bounds, gap, horizon, periodic_z, lz,
-                           min_free):
-    """Per chunk, the free rows needed beyond the segment's headroom (:func:`segment_headroom`) by the listed
-    pairs without history that may touch within ``horizon`` (s), with ``min_free`` rows left over.
-
-    A pair counts when its surface gap is below ``gap`` + |v_i - v_j| ``horizon`` (m): the relative speed bounds
-    the closing speed, and ``gap`` takes the pairs that touch but for round-off (a bed placed touching starts all
-    of those in its first step). The pairs of a charge at rest, however close, do not count. In a moving charge
-    about as many contacts end as start, and the headroom, which serves the contacts starting over the list's
-    life, covers them: a segment needs the larger of the two, not their sum.
-    """
+def imminent_pair_contacts(pos, vel, radius, pair_start, pair_j, src_row, chunk_bounds, gap, horizon, periodic_z, lz):
+    """Per chunk, the listed pairs without history that may touch within ``horizon`` (s): those whose surface gap
+    is below ``gap`` + |v_i - v_j| ``horizon`` (m). The relative speed bounds the closing speed, and ``gap`` takes
+    the pairs that touch but for round-off; the pairs of a charge at rest, however close, do not count."""
     n_chunks = chunk_bounds.size - 1
     out = np.zeros(n_chunks, np.int64)
     for c in prange(n_chunks):
         k = 0
-        used = 0
         for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
             for p in range(pair_start[i], pair_start[i + 1]):
                 if src_row[p] >= 0:
-                    used += 1
                     continue
                 j = pair_j[p]
                 rsq = sphere_sphere(pos, i, j, periodic_z, lz)[3]
@@ -148,31 +141,19 @@ def imminent_pair_contacts(pos, vel, radius, pair_start, pair_j, src_row, chunk_
                 cut = radius[i] + radius[j] + gap + np.sqrt(du * du + dv * dv + dw * dw) * horizon
                 if rsq < cut * cut:
                     k += 1
-        out[c] = max(0, k + min_free - segment_headroom(used, min_free))
+        out[c] = k
     return out
 
 
 @njit(cache=True)
-def imminent_wall_contacts(src_row, chunk_bounds, slots, min_free):
+def imminent_wall_contacts(src_row, chunk_bounds, slots):
     """Per chunk of near-wall particles (``chunk_bounds``, ``slots`` slots each, ``src_row`` the old row of each
-    slot, -1: none), the free rows needed beyond the segment's headroom by the near particles without a wall
-    contact, one each, with ``min_free`` rows left over.
-
-    A bed landing on a floor starts a contact for each of those in one step; a particle already touching a wall
-    starts its next contacts from the headroom, as a moving charge's contacts end about as fast as they start.
-    """
+    slot, -1: none), the near particles without a wall contact: a bed landing on a floor starts a contact for
+    each of those in one step."""
     n_chunks = chunk_bounds.size - 1
     out = np.zeros(n_chunks, np.int64)
     for c in range(n_chunks):
-        used = 0
-        k = 0
         for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
-            touching = 0
-            for q in range(i * slots, (i + 1) * slots):
-                if src_row[q] >= 0:
-                    touching += 1
-            used += touching
-            if touching == 0:
-                k += 1
-        out[c] = max(0, k + min_free - segment_headroom(used, min_free))
+            if np.all(src_row[i * slots:(i + 1) * slots] < 0):
+                out[c] += 1
     return out

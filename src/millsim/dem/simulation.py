@@ -552,7 +552,7 @@ class Simulation:
         # touching starts them all at once), where the headroom does not already hold them
         imminent = imminent_pair_contacts(st.position, st.velocity, st.radius, start, pj, src, chunks,
                                           IMMINENT_GAP_SKINS * self.skin, IMMINENT_STEPS * self.time_step,
-                                          self.periodic_z is not None, zhi - zlo, PAIR_POOL_MIN_FREE)
+                                          self.periodic_z is not None, zhi - zlo)
         pool = relayout(src, flip, start[chunks], old.hist, old.touch, ANTISYMMETRIC_COLUMNS, imminent,
                         PAIR_POOL_MIN_FREE)
         # a particle with its own skin s_i may move s_i / 2 before the next rebuild
@@ -577,7 +577,7 @@ class Simulation:
         wall_chunks = np.linspace(0, near.size, n_chunks + 1).astype(np.int64)
         # a free row per near particle without a wall contact, where the headroom does not hold them: a bed
         # landing on a floor starts all its wall contacts at once
-        imminent = imminent_wall_contacts(src, wall_chunks, ns, WALL_POOL_MIN_FREE)
+        imminent = imminent_wall_contacts(src, wall_chunks, ns)
         pool = relayout(src, np.zeros(src.size, np.int8), wall_chunks * ns, old.hist, old.touch, np.zeros(0, np.int64),
                         imminent, WALL_POOL_MIN_FREE)
         lists = mesh_triangle_lists(st.position, reach_radius, self.skin, near, self.model.walls, self._wall_kin,
