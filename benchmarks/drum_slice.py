@@ -165,7 +165,7 @@ def profile_window(sim, duration):
     """Run ``duration`` s more with the step loop's per-kernel timers on: ns per particle-step of each part
     (pair forces, wall forces, events, integration, rebuilds) and of the rest (loggers, checks, Python)."""
     sim.profile = True
-    sim.run(steps=1)  # the first timed block pays a one-time cost (some 35 ms) that is no kernel's
+    sim.run(steps=1)  # the first timed block in a process pays a one-time cost that is no kernel's
     n, steps0 = len(sim.state), sim.step
     before = sim.kernel_profile()
     t0 = time.perf_counter()
