@@ -36,10 +36,6 @@ from millsim.dem.layout import (
     N_HIST,
     P_ETA_ROLL,
     P_KT_RATIO,
-    P_LIMIT_FORCE,
-    P_NORMAL_MODEL,
-    P_ROLLING_MODEL,
-    P_TANGENTIAL_CAP,
     P_V_CHAR,
     TOUCH_LOADING,
     TOUCH_NONE,
@@ -66,15 +62,16 @@ from millsim.dem.contact_laws import (
 
 @njit(cache=True, inline="always")
 def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
-                   y_eff, g_eff, gamma_d, rest, mu, mu_r, k_fixed, model, dt, time):
+                   y_eff, g_eff, gamma_d, rest, mu, mu_r, k_fixed, law, model, dt, time):
     """Advance one touching contact by one step; returns (F_n, Ft(3), Mr(3), new touch state).
 
     n points from body j (or the wall) to body i; v_r is the velocity of i's surface relative to j's
     at the contact point; w_r = omega_i - omega_j. The force on i is F_n n + F_t, the torques are
-    -R_i n x F_t - M_r on i and -R_j n x F_t + M_r on j. ``delta`` > 0.
+    -R_i n x F_t - M_r on i and -R_j n x F_t + M_r on j. ``delta`` > 0. ``law``: the LawChoice the
+    kernel is compiled for (its branches below are constants); ``model``: the laws' parameters (layout.P_*).
     """
-    normal_model = int(model[P_NORMAL_MODEL])
-    rolling_model = int(model[P_ROLLING_MODEL])
+    normal_model = law.normal
+    rolling_model = law.rolling
     first = touch == TOUCH_NONE
     v_n = vrx * nx + vry * ny + vrz * nz
     delta_dot = -v_n
@@ -105,7 +102,7 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
             f_n = hysteretic_normal_force(delta, delta_max, k_lin, rest)
         else:
             f_n = linear_normal_force(delta, delta_dot, k_lin, m_eff, gamma_d)
-    if model[P_LIMIT_FORCE] > 0.0 and f_n < 0.0:
+    if law.limit_force and f_n < 0.0:
         f_n = 0.0
     if delta > delta_max:
         hist[row, H_DELTA_MAX] = delta
@@ -129,7 +126,7 @@ def contact_update(hist, row, touch, delta, nx, ny, nz, vrx, vry, vrz, wrx, wry,
     # LIGGGHTS 3.8 (tangential_model_history.h) caps the spring alone and adds the dashpot only
     # while sticking, which lets F_t exceed mu F_n.
     ft_max = mu * abs_fn
-    spring_only = model[P_TANGENTIAL_CAP] > 0.0
+    spring_only = law.spring_cap
     dash = 0.0 if spring_only else c_t  # the dashpot inside the capped force, or added below
     ftx = -k_t * sx - dash * vtx
     fty = -k_t * sy - dash * vty

@@ -48,7 +48,6 @@ from millsim.dem.layout import (
     K_ORIGIN,
     K_SPEED,
     K_WORLD_VELOCITY,
-    P_WALL_ROLL_ABSOLUTE,
     TOUCH_ENDED,
     TOUCH_NONE,
     W_NORMAL,
@@ -63,13 +62,14 @@ INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each 
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=CONTACT_FASTMATH)
-def pair_forces(particles, pairs, contact, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
+def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
-    ``particles``, ``pairs``, ``contact``, ``box``: the structures of millsim.dem.structures. A pair's
-    history is row ``pairs.row[p]`` of the pool (millsim.dem.pool), taken from the chunk's own segment
-    when the pair first touches. A contact that finds its segment exhausted is counted in ``dropped``
-    and skipped (the step loop rebuilds, with fresh headroom, long before that can happen).
+    ``particles``, ``pairs``, ``contact``, ``box``: the structures of millsim.dem.structures; ``law``: the
+    LawChoice compiled for (millsim.dem.law_choice). A pair's history is row ``pairs.row[p]`` of the pool
+    (millsim.dem.pool), taken from the chunk's own segment when the pair first touches. A contact that finds its
+    segment exhausted is counted in ``dropped`` and skipped (the step loop rebuilds, with fresh headroom, long
+    before that can happen).
     """
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     radius, mass, material = particles.radius, particles.mass, particles.material
@@ -136,7 +136,7 @@ def pair_forces(particles, pairs, contact, box, dt, time, force_buf, torque_buf,
                 f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
                     hist, row, touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
                     y_eff_tab[mi, mj], g_eff_tab[mi, mj], gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj],
-                    mur_tab[mi, mj], kn_tab[mi, mj], model, dt, time)
+                    mur_tab[mi, mj], kn_tab[mi, mj], law, model, dt, time)
                 touch[row] = t_new
                 fx = f_n * nx + ftx
                 fy = f_n * ny + fty
@@ -323,14 +323,14 @@ def _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz, kin, abs
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def wall_forces(particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wall_force_buf,
+def wall_forces(particles, walls, wall_kin, contacts, contact, law, box, dt, time, force, torque, wall_force_buf,
                 wall_torque_buf, ended_count, overflow_count, ended_rows):
     """Forces of all walls on the particles near them (added to ``force``/``torque``: in the step loop
     the first per-chunk pair buffer, which finish_step sums), and their reaction per wall.
 
-    ``walls``: the model's WallGeometry; ``wall_kin``: the walls' kinematics rows (layout.K_*);
-    ``contacts``: the WallContacts. Only the particles listed in ``contacts.near`` (those that can reach a
-    wall before the next neighbour rebuild) are visited; chunks are ranges of that list. Particle
+    ``walls``: the model's WallGeometry; ``wall_kin``: the walls' kinematics rows (layout.K_*); ``law``: the
+    LawChoice compiled for; ``contacts``: the WallContacts. Only the particles listed in ``contacts.near`` (those
+    that can reach a wall before the next neighbour rebuild) are visited; chunks are ranges of that list. Particle
     ``near[k]`` has ``n_slots`` wall-contact slots q = k n_slots + s: the wall it touches (``slot_wall``)
     and a row of the wall pool (``slot_row``: history, then the contact normal in columns W_NORMAL..+2).
     Contacts are found by millsim.dem.detection and matched to history slots by wall index and normal
@@ -339,19 +339,19 @@ def wall_forces(particles, walls, wall_kin, contacts, contact, box, dt, time, fo
     # the chunk's work is a function of its own, called from a small parallel loop: compiled inside the
     # parfor, the wall detection and contact law took Numba several times as long to compile
     for c in prange(contacts.chunks.size - 1):
-        ended_count[c], overflow_count[c] = _wall_forces_of_chunk(np.int64(c), particles, walls, wall_kin, contacts, contact, box,
-                                                                  dt, time, force, torque, wall_force_buf[c],
-                                                                  wall_torque_buf[c], ended_rows)
+        ended_count[c], overflow_count[c] = _wall_forces_of_chunk(np.int64(c), particles, walls, wall_kin, contacts,
+                                                                  contact, law, box, dt, time, force, torque,
+                                                                  wall_force_buf[c], wall_torque_buf[c], ended_rows)
 
 
 @njit(cache=True, error_model="numpy")
-def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb, wtb,
-                          ended_rows):
+def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, law, box, dt, time, force, torque, wfb,
+                          wtb, ended_rows):
     """:func:`wall_forces` for the near particles of chunk ``c``: its scratch arrays, then the work itself."""
     m, t = MAX_WALL_CANDIDATES, MAX_CELL_TRIANGLES
-    return _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque,
-                                      wfb, wtb, ended_rows, np.empty(m, np.int64), np.empty((m, 3)), np.empty((m, 3)),
-                                      np.empty(m), np.empty(m, np.int64), np.empty(m, np.int64),
+    return _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, law, box, dt, time, force,
+                                      torque, wfb, wtb, ended_rows, np.empty(m, np.int64), np.empty((m, 3)),
+                                      np.empty((m, 3)), np.empty(m), np.empty(m, np.int64), np.empty(m, np.int64),
                                       np.empty(contacts.n_slots, np.bool_), np.empty(t, np.int64),
                                       np.empty(t, np.int64), np.empty((t, 3)), np.empty(t))
 
@@ -359,7 +359,7 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, box,
 # compiled without Numba's reference counting (it allocates nothing): with it, each array passed on to a helper
 # and each view counts its references with atomic adds, per near particle
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTACT_FASTMATH)
-def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, box, dt, time, force, torque, wfb,
+def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, law, box, dt, time, force, torque, wfb,
                                wtb, ended_rows, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, slot_used,
                                near_t, near_feat, near_p, near_d2):
     """The work of :func:`_wall_forces_of_chunk` in the scratch arrays given; returns (contacts ended, contacts
@@ -433,14 +433,14 @@ def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact,
             oz = cand_p[k, 2] - kin[K_ORIGIN + 2]
             arm = cand_d[k]  # centre to contact point
             vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(vel, omega, i, arm, nx, ny, nz, ox, oy, oz,
-                                                                   kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
+                                                                   kin, law.wall_roll_absolute)
             mi = material[i]
             mw = wall_material[w]
             delta = ri - cand_d[k]
             f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
                 wall_hist, row, wall_touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, mass[i], ri,
                 epsd_rolling_inertia_wall(mass[i], ri), y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw],
-                rest_tab[mi, mw], mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw], model, dt, time)
+                rest_tab[mi, mw], mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw], law, model, dt, time)
             wall_touch[row] = t_new
             fx = f_n * nx + ftx
             fy = f_n * ny + fty
@@ -474,7 +474,7 @@ def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact,
                     oy = py - ri * ny - kin[K_ORIGIN + 1]
                     oz = pz - ri * nz - kin[K_ORIGIN + 2]
                     vrx, vry, vrz, wrx, wry, wrz = _wall_relative_velocity(
-                        vel, omega, i, ri, nx, ny, nz, ox, oy, oz, kin, model[P_WALL_ROLL_ABSOLUTE] > 0.0)
+                        vel, omega, i, ri, nx, ny, nz, ox, oy, oz, kin, law.wall_roll_absolute)
                     vn = vrx * nx + vry * ny + vrz * nz
                     wn = wrx * nx + wry * ny + wrz * nz
                     # the wall is out of reach now: its gap extrapolated over the step's drift

@@ -36,16 +36,12 @@ TOUCH_LOADING = 1
 TOUCH_UNLOADING = 2
 TOUCH_ENDED = 3  # ended during this step; waiting to be emitted as a collision event
 
-# --- contact-model parameters, one float array (ContactModel.as_array)
-P_NORMAL_MODEL = 0  # the normal law's registry code
-P_ROLLING_MODEL = 1  # the rolling law's registry code
-P_LIMIT_FORCE = 2  # 1: no attractive normal force
-P_KT_RATIO = 3  # k_t / k_n of the linear laws
-P_V_CHAR = 4  # impact speed that sets a linear stiffness from the moduli (m/s)
-P_ETA_ROLL = 5  # EPSD rolling damping ratio
-P_WALL_ROLL_ABSOLUTE = 6  # 1: rolling resistance at walls acts on the particle's absolute spin (LIGGGHTS)
-P_TANGENTIAL_CAP = 7  # 0: Coulomb cap on spring + dashpot (LAMMPS); 1: on the spring alone (LIGGGHTS)
-N_MODEL_PARAMS = 8
+# --- contact-model parameters, one float array (ContactModel.as_array; the choice of laws is a
+# millsim.dem.law_choice.LawChoice, compiled for)
+P_KT_RATIO = 0  # k_t / k_n of the linear laws
+P_V_CHAR = 1  # impact speed that sets a linear stiffness from the moduli (m/s)
+P_ETA_ROLL = 2  # EPSD rolling damping ratio
+N_MODEL_PARAMS = 3
 
 # --- collision event records (float64; millsim.dem.events names them)
 EV_I, EV_J, EV_T_START, EV_T_END, EV_E_NORMAL, EV_E_TANGENTIAL, EV_E_ROLLING, EV_E_LOADING, EV_V_IMPACT, \

@@ -13,17 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.dem.layout import (
-    N_MODEL_PARAMS,
-    P_ETA_ROLL,
-    P_KT_RATIO,
-    P_LIMIT_FORCE,
-    P_NORMAL_MODEL,
-    P_ROLLING_MODEL,
-    P_TANGENTIAL_CAP,
-    P_V_CHAR,
-    P_WALL_ROLL_ABSOLUTE,
-)
+from millsim.dem.law_choice import LawChoice
+from millsim.dem.layout import N_MODEL_PARAMS, P_ETA_ROLL, P_KT_RATIO, P_V_CHAR
 from millsim.dem.registry import NORMAL_LAWS, ROLLING_LAWS
 from millsim.dem.contact_laws import damping_ratio_from_restitution
 
@@ -120,16 +111,17 @@ class ContactModel:
             raise InputError("rolling_damping must be >= 0")
 
     def as_array(self):
+        """The laws' numerical parameters (layout.P_*)."""
         p = np.zeros(N_MODEL_PARAMS)
-        p[P_NORMAL_MODEL] = NORMAL_LAWS[self.normal].code
-        p[P_ROLLING_MODEL] = ROLLING_LAWS[self.rolling].code
-        p[P_LIMIT_FORCE] = 1.0 if self.limit_force else 0.0
         p[P_KT_RATIO] = self.tangential_stiffness_ratio
         p[P_V_CHAR] = self.characteristic_velocity
         p[P_ETA_ROLL] = self.rolling_damping
-        p[P_WALL_ROLL_ABSOLUTE] = 1.0 if self.wall_rolling == "absolute" else 0.0
-        p[P_TANGENTIAL_CAP] = 1.0 if self.tangential_cap == "liggghts" else 0.0
         return p
+
+    def law_choice(self):
+        """Which laws act, as the kernels are compiled for them (millsim.dem.law_choice)."""
+        return LawChoice(NORMAL_LAWS[self.normal].code, ROLLING_LAWS[self.rolling].code,
+                         self.tangential_cap == "liggghts", bool(self.limit_force), self.wall_rolling == "absolute")
 
 
 @dataclass

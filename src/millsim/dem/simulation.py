@@ -462,6 +462,7 @@ class Simulation:
         y_eff, g_eff = pair_property_tables(youngs, poisson)
         gamma, rest, mu, mur, kn = self.materials.tables(self.contact)
         contact = ContactTables(y_eff, g_eff, gamma, rest, mu, mur, kn, self.contact.as_array())
+        self._law = self.contact.law_choice()  # the step loop is compiled for it
         zlo, zhi = self.periodic_z or (0.0, 0.0)
         box = Box(self.periodic_z is not None, zlo, zhi - zlo)
         self.model = Model(self.gravity, contact, self._setup_walls(), box)
@@ -723,7 +724,7 @@ class Simulation:
             loads = WallLoads(self._wall_kin, self.wall_force, self.wall_torque, self.wall_impulse,
                               self.wall_angular_impulse, self.wall_work)
             done, reason, n_ev = run_block(n_steps - done_total, self.time_step, self.time, self.skin, self.model,
-                                           particles, self._pairs, self._wall_contacts, loads, self._buffers,
+                                           self._law, particles, self._pairs, self._wall_contacts, loads, self._buffers,
                                            self._event_buffer, 0, counters, self._kernel_seconds, self._profile)
             done_total += done
             self.step += done

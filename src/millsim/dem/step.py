@@ -130,11 +130,12 @@ def float_kick(kin, fx, fy, fz, gravity, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads, buffers, events, n_events, counters,
-              timers, profile):
+def run_block(n_steps, dt, time0, skin, model, law, particles, pairs, contacts, loads, buffers, events, n_events,
+              counters, timers, profile):
     """Advance up to ``n_steps``; returns (steps done, stop reason, events now in the buffer).
 
-    ``model``: the Model (laws and tables, walls, box, gravity); ``particles``, ``pairs`` (the neighbour
+    ``model``: the Model (laws' tables, walls, box, gravity); ``law``: the LawChoice the loop is compiled for
+    (millsim.dem.law_choice); ``particles``, ``pairs`` (the neighbour
     list and its history pool), ``contacts`` (the wall-contact slots and theirs), ``loads`` (the walls'
     kinematics and the loads on them), ``buffers``: millsim.dem.structures. Accumulates per wall: force
     and torque of the last step, their time integrals (impulse and angular impulse about the wall's
@@ -197,7 +198,7 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
             wall_kin[w, K_SIN] = math.sin(wall_kin[w, K_ANGLE])
             if wall_kin[w, K_MASS] > 0.0:
                 float_translate(wall_kin[w], dt)
-        pair_forces(particles, pairs, model.contact, model.box, dt, time, force_buf, torque_buf, pair_ended,
+        pair_forces(particles, pairs, model.contact, law, model.box, dt, time, force_buf, torque_buf, pair_ended,
                     pair_ended_rows, pair_dropped)
         counters[C_PAIR_CONTACTS_DROPPED] += pair_dropped.sum()
         if profile:
@@ -207,8 +208,9 @@ def run_block(n_steps, dt, time0, skin, model, particles, pairs, contacts, loads
         if n_walls > 0:
             # into the first pair buffer: the pair kernel is done with it, and each near particle is
             # visited by one wall chunk only
-            wall_forces(particles, model.walls, wall_kin, contacts, model.contact, model.box, dt, time, force_buf[0],
-                        torque_buf[0], wall_force_buf, wall_torque_buf, wall_ended, wall_over, wall_ended_rows)
+            wall_forces(particles, model.walls, wall_kin, contacts, model.contact, law, model.box, dt, time,
+                        force_buf[0], torque_buf[0], wall_force_buf, wall_torque_buf, wall_ended, wall_over,
+                        wall_ended_rows)
             for w in range(n_walls):
                 for a in range(3):
                     f = 0.0

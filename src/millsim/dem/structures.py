@@ -21,7 +21,7 @@ ContactTables = namedtuple("ContactTables", [
     "friction",  # (M, M) sliding friction coefficient
     "rolling_friction",  # (M, M)
     "normal_stiffness",  # (M, M) N/m of the linear laws (0: from the moduli)
-    "params",  # (N_MODEL_PARAMS,) the contact-model choice (layout.P_*)
+    "params",  # (N_MODEL_PARAMS,) the laws' numerical parameters (layout.P_*)
 ])
 
 WallGeometry = namedtuple("WallGeometry", [
