@@ -7,7 +7,7 @@ kernel that receives one (in ``ContactTables.law``) is compiled for that choice 
 not in the compiled code. A choice is compiled once and cached, like any other signature.
 
 The kernels take it as an argument of its own, never inside a named tuple: Numba types a tuple holding it in
-Python at every call (some 140 microseconds for the model's tuples), a lone LawChoice in about 10.
+Python at every call (some 140 microseconds for the model's tuples), a lone LawChoice in about 2.
 """
 
 from __future__ import annotations
@@ -37,9 +37,15 @@ class LawChoiceType(types.Type):
         super().__init__(name=f"LawChoice{self.values}")
 
 
+_TYPES = {}  # each choice's type made once: typing one is then a dictionary look-up at every call
+
+
 @typeof_impl.register(LawChoice)
 def _typeof_law_choice(val, c):
-    return LawChoiceType(astuple(val))
+    t = _TYPES.get(val)
+    if t is None:
+        t = _TYPES[val] = LawChoiceType(astuple(val))
+    return t
 
 
 register_model(LawChoiceType)(models.OpaqueModel)  # no data at run time: the values live in the type
