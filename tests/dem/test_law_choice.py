@@ -2,7 +2,8 @@
 
 from dataclasses import astuple
 
-from numba import njit
+import numpy as np
+from numba import njit, typeof
 
 from millsim.dem import ContactModel
 from millsim.dem.contact_laws import NORMAL_HERTZ, NORMAL_LINEAR, ROLLING_CDT, ROLLING_EPSD2
@@ -38,4 +39,6 @@ def test_a_kernel_reads_the_choice_it_was_compiled_for_and_compiles_once_per_cho
                LawChoice(NORMAL_HERTZ, ROLLING_EPSD2, True, False, False)]
     assert [_fields(c) for c in choices] == [astuple(c) for c in choices]
     assert len(_fields.signatures) == 2  # the third is the first again
+    # a choice made of NumPy integers is the same choice, not another compilation
+    assert typeof(LawChoice(np.int64(NORMAL_HERTZ), np.int32(ROLLING_EPSD2), 1, 0, 0)) == typeof(choices[0])
     assert [_normal_law_taken(c) for c in choices] == [1, 2, 1]

@@ -2,7 +2,7 @@
 
 A ``LawChoice`` holds which normal and rolling law act, how the tangential force is capped, whether the normal
 force may pull and how rolling resistance acts at walls. Numba types it by its values (``LawChoiceType``), so a
-kernel that receives one (in ``ContactTables.law``) is compiled for that choice alone: in
+kernel that receives one is compiled for that choice alone: in
 :func:`millsim.dem.contact.contact_update` the branches on the law are constants and the laws not chosen are
 not in the compiled code. A choice is compiled once and cached, like any other signature.
 
@@ -27,6 +27,12 @@ class LawChoice:
     spring_cap: bool  # the Coulomb cap acts on the tangential spring alone, the dashpot added while sticking (LIGGGHTS)
     limit_force: bool  # no attractive normal force
     wall_roll_absolute: bool  # rolling resistance at walls acts on the particle's absolute spin (LIGGGHTS)
+
+    def __post_init__(self):
+        # plain ints and bools, so that equal choices are one type (a NumPy integer would compile apart)
+        for name, kind in (("normal", int), ("rolling", int), ("spring_cap", bool), ("limit_force", bool),
+                           ("wall_roll_absolute", bool)):
+            object.__setattr__(self, name, kind(getattr(self, name)))
 
 
 class LawChoiceType(types.Type):
