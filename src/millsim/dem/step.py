@@ -135,9 +135,9 @@ def run_block(n_steps, dt, time0, skin, model, law, particles, pairs, contacts, 
     """Advance up to ``n_steps``; returns (steps done, stop reason, events now in the buffer).
 
     ``model``: the Model (laws' tables, walls, box, gravity); ``law``: the LawChoice the loop is compiled for
-    (millsim.dem.law_choice); ``particles``, ``pairs`` (the neighbour
-    list and its history pool), ``contacts`` (the wall-contact slots and theirs), ``loads`` (the walls'
-    kinematics and the loads on them), ``buffers``: millsim.dem.structures. Accumulates per wall: force
+    (millsim.dem.law_choice); ``particles``, ``pairs`` (the neighbour list and its history pool), ``contacts``
+    (the wall-contact slots and theirs), ``loads`` (the walls' kinematics and the loads on them), ``buffers``:
+    millsim.dem.structures. Accumulates per wall: force
     and torque of the last step, their time integrals (impulse and angular impulse about the wall's
     origin) and the work the wall's rotation did (torque . Omega dt). ``counters`` (C_*): contacts dropped,
     full event scans and the causes of the rebuilds asked for. A particle that moved half the skin since the
