@@ -6,8 +6,8 @@ kernel that receives one is compiled for that choice alone: in
 :func:`millsim.dem.contact.contact_update` the branches on the law are constants and the laws not chosen are
 not in the compiled code. A choice is compiled once and cached, like any other signature.
 
-The kernels take it as an argument of its own, never inside a named tuple: Numba types a tuple holding it in
-Python at every call (some 140 microseconds for the model's tuples), a lone LawChoice in about 2.
+The kernels take it as an argument of its own, never inside a named tuple: a tuple holding it is typed in Python,
+element by element, at every call, where a lone LawChoice is one dictionary look-up.
 """
 
 from __future__ import annotations

@@ -137,14 +137,13 @@ def run_block(n_steps, dt, time0, skin, model, law, particles, pairs, contacts, 
     ``model``: the Model (laws' tables, walls, box, gravity); ``law``: the LawChoice the loop is compiled for
     (millsim.dem.law_choice); ``particles``, ``pairs`` (the neighbour list and its history pool), ``contacts``
     (the wall-contact slots and theirs), ``loads`` (the walls' kinematics and the loads on them), ``buffers``:
-    millsim.dem.structures. Accumulates per wall: force
-    and torque of the last step, their time integrals (impulse and angular impulse about the wall's
-    origin) and the work the wall's rotation did (torque . Omega dt). ``counters`` (C_*): contacts dropped,
-    full event scans and the causes of the rebuilds asked for. A particle that moved half the skin since the
-    last neighbour build, or a mesh that would turn or float by half the skin at its rim (the near-wall list holds
-    the particles within the skin of a wall where it was), ends the block with a rebuild; so does a history
-    pool running low, which the rebuild lays out with fresh headroom. With ``profile``, each kernel's wall time
-    is added to ``timers`` (T_*).
+    millsim.dem.structures. Accumulates per wall: force and torque of the last step, their time integrals
+    (impulse and angular impulse about the wall's origin) and the work the wall's rotation did (torque . Omega dt).
+    ``counters`` (C_*): contacts dropped, full event scans and the causes of the rebuilds asked for. A particle
+    that moved half the skin since the last neighbour build, or a mesh that would turn or float by half the skin at
+    its rim (the near-wall list holds the particles within the skin of a wall where it was), ends the block with a
+    rebuild; so does a history pool running low, which the rebuild lays out with fresh headroom. With ``profile``,
+    each kernel's wall time is added to ``timers`` (T_*).
 
     Each step: the walls turn to the new time (a floating mesh drifts by its rate); pair forces, then wall
     forces (into the first pair buffer), summed per wall (a floating mesh is kicked by its sum and its weight);
