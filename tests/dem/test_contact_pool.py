@@ -169,8 +169,11 @@ def test_only_particles_near_a_wall_hold_wall_slots_and_none_is_lost():
     near = sim.near_wall_count()
     ref = sim._pairs.reference_position  # positions at the last rebuild
     rho = np.hypot(ref[:, 0], ref[:, 1])
-    # exactly the particles that were within r + skin of the shell are listed
-    assert near == np.count_nonzero(0.1 - rho < R + sim.skin + 1e-12) and near < 0.6 * n
+    # a particle fast at the rebuild has a skin s_i of its own and reaches (s_i - skin) / 2 farther
+    own_skin = sim.skin / np.sqrt(sim._pairs.reference_weight)
+    reach = R + 0.5 * (own_skin - sim.skin) + sim.skin
+    # exactly the particles that were within their reach of the shell are listed
+    assert near == np.count_nonzero(0.1 - rho < reach + 1e-12) and near < 0.6 * n
 
 
 def test_user_columns_follow_their_particles_through_sorting_removal_and_addition():
