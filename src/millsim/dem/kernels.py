@@ -160,7 +160,7 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
         dropped[c] = n_dropped
 
 
-@njit(cache=True, error_model="numpy", fastmath=CONTACT_FASTMATH)
+@njit(cache=True, inline="always")
 def _pair_lanes_to_forces(lanes, lane_touch, lane_pair, n, hist, touch, radius, fb, tb, law, model, dt, time):
     """Run the contact law over the first ``n`` lanes of a block of pair contacts and add their forces and torques
     to the chunk's buffers ``fb``, ``tb``, lane by lane; their histories go back to the pool."""
@@ -372,30 +372,24 @@ def wall_forces(particles, walls, wall_kin, contacts, contact, law, box, dt, tim
     """
     # the chunk's work is a function of its own, called from a small parallel loop: compiled inside the
     # parfor, the wall detection and contact law took Numba several times as long to compile
-    n_chunks = contacts.chunks.size - 1
-    # each chunk's block of lanes, made once for all chunks
-    lanes = np.empty((n_chunks, N_LANE_COLUMNS * LANES))
-    lane_touch = np.empty((n_chunks, LANES), np.int8)
-    lane_wall = np.empty((n_chunks, LANES, 3), np.int64)
-    lane_lever = np.empty((n_chunks, LANES, 4))
-    for c in prange(n_chunks):
+    for c in prange(contacts.chunks.size - 1):
         ended_count[c], overflow_count[c] = _wall_forces_of_chunk(np.int64(c), particles, walls, wall_kin, contacts,
                                                                   contact, law, box, dt, time, force, torque,
-                                                                  wall_force_buf[c], wall_torque_buf[c], ended_rows,
-                                                                  lanes[c], lane_touch[c], lane_wall[c], lane_lever[c])
+                                                                  wall_force_buf[c], wall_torque_buf[c], ended_rows)
 
 
 @njit(cache=True, error_model="numpy")
 def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, law, box, dt, time, force, torque, wfb,
-                          wtb, ended_rows, lanes, lane_touch, lane_wall, lane_lever):
+                          wtb, ended_rows):
     """:func:`wall_forces` for the near particles of chunk ``c``: its scratch arrays, then the work itself."""
     m, t = MAX_WALL_CANDIDATES, MAX_CELL_TRIANGLES
     return _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, law, box, dt, time, force,
                                       torque, wfb, wtb, ended_rows, np.empty(m, np.int64), np.empty((m, 3)),
                                       np.empty((m, 3)), np.empty(m), np.empty(m, np.int64), np.empty(m, np.int64),
                                       np.empty(contacts.n_slots, np.bool_), np.empty(t, np.int64),
-                                      np.empty(t, np.int64), np.empty((t, 3)), np.empty(t), lanes, lane_touch,
-                                      lane_wall, lane_lever)
+                                      np.empty(t, np.int64), np.empty((t, 3)), np.empty(t),
+                                      np.empty(N_LANE_COLUMNS * LANES), np.empty(LANES, np.int8),
+                                      np.empty((LANES, 3), np.int64), np.empty((LANES, 4)))
 
 
 # compiled without Numba's reference counting (it allocates nothing): with it, each array passed on to a helper
@@ -535,7 +529,7 @@ def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact,
     return n_ended, n_over
 
 
-@njit(cache=True, error_model="numpy", fastmath=CONTACT_FASTMATH)
+@njit(cache=True, inline="always")
 def _wall_lanes_to_forces(lanes, lane_touch, lane_wall, lane_lever, n, wall_hist, wall_touch, force, torque, wfb, wtb,
                           law, model, dt, time):
     """Run the contact law over the first ``n`` lanes of a block of wall contacts, add their forces and torques to
