@@ -1,6 +1,5 @@
 """The contact law's branches against its lanes: Hertz normal force and the capped tangential spring, one contact at
-a time with branches and rows (as the contact law was written before ``contact_update_lanes``) and branch-free over arrays
-of contacts (as it is now), timed alone.
+a time with branches (as ``contact_update`` is written) and branch-free over arrays of contacts, timed alone.
 
     python benchmarks/law_vectorization.py
 

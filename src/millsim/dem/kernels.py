@@ -16,8 +16,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from millsim.dem.contact import contact_record_point, contact_separate, contact_to_lanes, contact_update_lanes, \
-    lanes_to_history
+from millsim.dem.contact import contact_record_point, contact_separate, contact_update
 from millsim.dem.contact_laws import effective_shear_modulus, effective_youngs_modulus, epsd_rolling_inertia, \
     epsd_rolling_inertia_wall
 from millsim.dem.detection import MAX_CELL_TRIANGLES, MAX_WALL_CANDIDATES, sphere_sphere, wall_candidates
@@ -49,10 +48,6 @@ from millsim.dem.layout import (
     K_ORIGIN,
     K_SPEED,
     K_WORLD_VELOCITY,
-    L_DELTA,
-    L_NORMAL,
-    LANES,
-    N_LANE_COLUMNS,
     TOUCH_ENDED,
     TOUCH_NONE,
     W_NORMAL,
@@ -89,12 +84,6 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
     for c in prange(n_chunks):
         fb = force_buf[c]  # zero on entry: finish_step empties them as it sums
         tb = torque_buf[c]
-        # the chunk's touching contacts go into a block of lanes, the law runs over a full block at once, then the
-        # block's forces and histories go back in the order of the pairs (the forces' sums are those of one pass)
-        lanes = np.empty(N_LANE_COLUMNS * LANES)
-        lane_touch = np.empty(LANES, np.int8)
-        lane_pair = np.empty((LANES, 3), np.int64)  # i, j, history row
-        n_lanes = 0
         n_ended = 0
         n_dropped = 0
         for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
@@ -141,58 +130,35 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
                 arm_j = rj - 0.5 * delta
                 vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, arm_i, arm_j, nx, ny, nz)
                 mj = material[j]
-                contact_to_lanes(lanes, lane_touch, n_lanes, hist, row, touch[row], delta, nx, ny, nz, vrx, vry, vrz,
-                                 wrx, wry, wrz, mass[i] * mass[j] / (mass[i] + mass[j]), ri * rj / rsum,
-                                 epsd_rolling_inertia(mass[i], ri, mass[j], rj), y_eff_tab[mi, mj], g_eff_tab[mi, mj],
-                                 gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj], mur_tab[mi, mj],
-                                 kn_tab[mi, mj])
-                lane_pair[n_lanes, 0] = i
-                lane_pair[n_lanes, 1] = j
-                lane_pair[n_lanes, 2] = row
-                n_lanes += 1
-                if n_lanes == LANES:
-                    _pair_lanes_to_forces(lanes, lane_touch, lane_pair, n_lanes, hist, touch, radius, fb, tb, law,
-                                          model, dt, time)
-                    n_lanes = 0
-        _pair_lanes_to_forces(lanes, lane_touch, lane_pair, n_lanes, hist, touch, radius, fb, tb, law, model, dt,
-                              time)
+                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+                r_eff = ri * rj / rsum
+                i_roll = epsd_rolling_inertia(mass[i], ri, mass[j], rj)
+                f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
+                    hist, row, touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
+                    y_eff_tab[mi, mj], g_eff_tab[mi, mj], gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj],
+                    mur_tab[mi, mj], kn_tab[mi, mj], law, model, dt, time)
+                touch[row] = t_new
+                fx = f_n * nx + ftx
+                fy = f_n * ny + fty
+                fz = f_n * nz + ftz
+                fb[i, 0] += fx
+                fb[i, 1] += fy
+                fb[i, 2] += fz
+                fb[j, 0] -= fx
+                fb[j, 1] -= fy
+                fb[j, 2] -= fz
+                # n x Ft
+                cx = ny * ftz - nz * fty
+                cy = nz * ftx - nx * ftz
+                cz = nx * fty - ny * ftx
+                tb[i, 0] += -arm_i * cx - mrx
+                tb[i, 1] += -arm_i * cy - mry
+                tb[i, 2] += -arm_i * cz - mrz
+                tb[j, 0] += -arm_j * cx + mrx
+                tb[j, 1] += -arm_j * cy + mry
+                tb[j, 2] += -arm_j * cz + mrz
         ended_count[c] = n_ended
         dropped[c] = n_dropped
-
-
-@njit(cache=True, inline="always")
-def _pair_lanes_to_forces(lanes, lane_touch, lane_pair, n, hist, touch, radius, fb, tb, law, model, dt, time):
-    """Run the contact law over the first ``n`` lanes of a block of pair contacts and add their forces and torques
-    to the chunk's buffers ``fb``, ``tb``, lane by lane; their histories go back to the pool."""
-    contact_update_lanes(lanes, lane_touch, n, law, model, dt, time)
-    for k in range(n):
-        i, j, row = lane_pair[k, 0], lane_pair[k, 1], lane_pair[k, 2]
-        f_n, ftx, fty, ftz, mrx, mry, mrz = lanes_to_history(lanes, lane_touch, k, hist, row, touch)
-        nx = lanes[L_NORMAL * LANES + k]
-        ny = lanes[(L_NORMAL + 1) * LANES + k]
-        nz = lanes[(L_NORMAL + 2) * LANES + k]
-        half_delta = 0.5 * lanes[L_DELTA * LANES + k]
-        arm_i = radius[i] - half_delta
-        arm_j = radius[j] - half_delta
-        fx = f_n * nx + ftx
-        fy = f_n * ny + fty
-        fz = f_n * nz + ftz
-        fb[i, 0] += fx
-        fb[i, 1] += fy
-        fb[i, 2] += fz
-        fb[j, 0] -= fx
-        fb[j, 1] -= fy
-        fb[j, 2] -= fz
-        # n x Ft
-        cx = ny * ftz - nz * fty
-        cy = nz * ftx - nx * ftz
-        cz = nx * fty - ny * ftx
-        tb[i, 0] += -arm_i * cx - mrx
-        tb[i, 1] += -arm_i * cy - mry
-        tb[i, 2] += -arm_i * cz - mrz
-        tb[j, 0] += -arm_j * cx + mrx
-        tb[j, 1] += -arm_j * cy + mry
-        tb[j, 2] += -arm_j * cz + mrz
 
 
 @njit(cache=True, inline="always")
@@ -387,9 +353,7 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, law,
                                       torque, wfb, wtb, ended_rows, np.empty(m, np.int64), np.empty((m, 3)),
                                       np.empty((m, 3)), np.empty(m), np.empty(m, np.int64), np.empty(m, np.int64),
                                       np.empty(contacts.n_slots, np.bool_), np.empty(t, np.int64),
-                                      np.empty(t, np.int64), np.empty((t, 3)), np.empty(t),
-                                      np.empty(N_LANE_COLUMNS * LANES), np.empty(LANES, np.int8),
-                                      np.empty((LANES, 3), np.int64), np.empty((LANES, 4)))
+                                      np.empty(t, np.int64), np.empty((t, 3)), np.empty(t))
 
 
 # compiled without Numba's reference counting (it allocates nothing): with it, each array passed on to a helper
@@ -397,14 +361,9 @@ def _wall_forces_of_chunk(c, particles, walls, wall_kin, contacts, contact, law,
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTACT_FASTMATH)
 def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact, law, box, dt, time, force, torque, wfb,
                                wtb, ended_rows, cand_w, cand_n, cand_p, cand_d, cand_tri, cand_feat, slot_used,
-                               near_t, near_feat, near_p, near_d2, lanes, lane_touch, lane_wall, lane_lever):
+                               near_t, near_feat, near_p, near_d2):
     """The work of :func:`_wall_forces_of_chunk` in the scratch arrays given; returns (contacts ended, contacts
-    without a slot).
-
-    The touching contacts go into a block of lanes (``lane_wall``: particle, wall, history row; ``lane_lever``: the
-    arm and the contact point from the wall's origin); the law runs over a full block at once, then their forces
-    are added in the order found.
-    """
+    without a slot)."""
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     radius, mass, material = particles.radius, particles.mass, particles.material
     wall_material = walls.material
@@ -421,7 +380,6 @@ def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact,
     wtb[:, :] = 0.0
     n_ended = 0
     n_over = 0
-    n_lanes = 0
     for kn in range(chunk_bounds[c], chunk_bounds[c + 1]):
         i = wall_near[kn]
         ri = radius[i]
@@ -478,22 +436,31 @@ def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact,
                                                                    kin, law.wall_roll_absolute)
             mi = material[i]
             mw = wall_material[w]
-            contact_to_lanes(lanes, lane_touch, n_lanes, wall_hist, row, wall_touch[row], ri - cand_d[k], nx, ny, nz,
-                             vrx, vry, vrz, wrx, wry, wrz, mass[i], ri, epsd_rolling_inertia_wall(mass[i], ri),
-                             y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw], rest_tab[mi, mw],
-                             mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw])
-            lane_wall[n_lanes, 0] = i
-            lane_wall[n_lanes, 1] = w
-            lane_wall[n_lanes, 2] = row
-            lane_lever[n_lanes, 0] = arm
-            lane_lever[n_lanes, 1] = ox
-            lane_lever[n_lanes, 2] = oy
-            lane_lever[n_lanes, 3] = oz
-            n_lanes += 1
-            if n_lanes == LANES:
-                _wall_lanes_to_forces(lanes, lane_touch, lane_wall, lane_lever, n_lanes, wall_hist, wall_touch, force,
-                                      torque, wfb, wtb, law, model, dt, time)
-                n_lanes = 0
+            delta = ri - cand_d[k]
+            f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
+                wall_hist, row, wall_touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, mass[i], ri,
+                epsd_rolling_inertia_wall(mass[i], ri), y_eff_tab[mi, mw], g_eff_tab[mi, mw], gamma_tab[mi, mw],
+                rest_tab[mi, mw], mu_tab[mi, mw], mur_tab[mi, mw], kn_tab[mi, mw], law, model, dt, time)
+            wall_touch[row] = t_new
+            fx = f_n * nx + ftx
+            fy = f_n * ny + fty
+            fz = f_n * nz + ftz
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            cx = ny * ftz - nz * fty
+            cy = nz * ftx - nx * ftz
+            cz = nx * fty - ny * ftx
+            torque[i, 0] += -arm * cx - mrx
+            torque[i, 1] += -arm * cy - mry
+            torque[i, 2] += -arm * cz - mrz
+            # reaction on the wall: force -F at the contact point, torque about its origin
+            wfb[w, 0] -= fx
+            wfb[w, 1] -= fy
+            wfb[w, 2] -= fz
+            wtb[w, 0] += -(oy * fz - oz * fy) + mrx
+            wtb[w, 1] += -(oz * fx - ox * fz) + mry
+            wtb[w, 2] += -(ox * fy - oy * fx) + mrz
         # --- slots not touched this step: their contact ended
         for s in range(n_slots):
             q = kn * n_slots + s
@@ -524,43 +491,7 @@ def _wall_forces_of_chunk_work(c, particles, walls, wall_kin, contacts, contact,
                 elif wall_touch[row] == TOUCH_NONE:
                     _release_wall(wall_slot_wall, wall_slot_row, q, wall_touch, wall_pool_free, wall_pool_lo,
                                   wall_pool_n_free, c)
-    _wall_lanes_to_forces(lanes, lane_touch, lane_wall, lane_lever, n_lanes, wall_hist, wall_touch, force, torque, wfb,
-                          wtb, law, model, dt, time)
     return n_ended, n_over
-
-
-@njit(cache=True, inline="always")
-def _wall_lanes_to_forces(lanes, lane_touch, lane_wall, lane_lever, n, wall_hist, wall_touch, force, torque, wfb, wtb,
-                          law, model, dt, time):
-    """Run the contact law over the first ``n`` lanes of a block of wall contacts, add their forces and torques to
-    the particles and their reactions to the walls, lane by lane; their histories go back to the wall pool."""
-    contact_update_lanes(lanes, lane_touch, n, law, model, dt, time)
-    for k in range(n):
-        i, w, row = lane_wall[k, 0], lane_wall[k, 1], lane_wall[k, 2]
-        arm, ox, oy, oz = lane_lever[k, 0], lane_lever[k, 1], lane_lever[k, 2], lane_lever[k, 3]
-        f_n, ftx, fty, ftz, mrx, mry, mrz = lanes_to_history(lanes, lane_touch, k, wall_hist, row, wall_touch)
-        nx = lanes[L_NORMAL * LANES + k]
-        ny = lanes[(L_NORMAL + 1) * LANES + k]
-        nz = lanes[(L_NORMAL + 2) * LANES + k]
-        fx = f_n * nx + ftx
-        fy = f_n * ny + fty
-        fz = f_n * nz + ftz
-        force[i, 0] += fx
-        force[i, 1] += fy
-        force[i, 2] += fz
-        cx = ny * ftz - nz * fty
-        cy = nz * ftx - nx * ftz
-        cz = nx * fty - ny * ftx
-        torque[i, 0] += -arm * cx - mrx
-        torque[i, 1] += -arm * cy - mry
-        torque[i, 2] += -arm * cz - mrz
-        # reaction on the wall: force -F at the contact point, torque about its origin
-        wfb[w, 0] -= fx
-        wfb[w, 1] -= fy
-        wfb[w, 2] -= fz
-        wtb[w, 0] += -(oy * fz - oz * fy) + mrx
-        wtb[w, 1] += -(oz * fx - ox * fz) + mry
-        wtb[w, 2] += -(ox * fy - oy * fx) + mrz
 
 
 # ----------------------------------------------------------------------------------------------- integration

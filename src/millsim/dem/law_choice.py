@@ -3,7 +3,7 @@
 A ``LawChoice`` holds which normal and rolling law act, how the tangential force is capped, whether the normal
 force may pull and how rolling resistance acts at walls. Numba types it by its values (``LawChoiceType``), so a
 kernel that receives one is compiled for that choice alone: in
-:func:`millsim.dem.contact.contact_update_lanes` the branches on the law are constants and the laws not chosen are
+:func:`millsim.dem.contact.contact_update` the branches on the law are constants and the laws not chosen are
 not in the compiled code. A choice is compiled once and cached, like any other signature.
 
 The kernels take it as an argument of its own, never inside a named tuple: a tuple holding it is typed in Python,

@@ -30,29 +30,6 @@ ANTISYMMETRIC_COLUMNS = np.arange(H_SHEAR, H_MR_OLD + 3, dtype=np.int64)
 W_NORMAL = N_HIST
 WALL_POOL_WIDTH = N_HIST + 3
 
-# --- a block of contacts laid out by column, one lane per contact (millsim.dem.contact.contact_update_lanes):
-# column c of lane k is element c * LANES + k of a flat array. Columns 0..N_HIST-1 hold the history row (H_*),
-# then the contact's geometry, motion and material (its inputs) and the forces the law returns.
-LANES = 32
-L_DELTA = N_HIST  # overlap (m)
-L_NORMAL = N_HIST + 1  # 3: unit normal from j (or the wall) to i
-L_V_REL = N_HIST + 4  # 3: velocity of i's surface relative to j's at the contact point (m/s)
-L_W_REL = N_HIST + 7  # 3: omega_i - omega_j, or the particle's rolling spin at a wall (rad/s)
-L_M_EFF = N_HIST + 10  # kg
-L_R_EFF = N_HIST + 11  # m
-L_I_ROLL = N_HIST + 12  # rolling inertia (kg m2)
-L_Y_EFF = N_HIST + 13  # Pa
-L_G_EFF = N_HIST + 14  # Pa
-L_DAMPING = N_HIST + 15  # damping ratio
-L_RESTITUTION = N_HIST + 16
-L_FRICTION = N_HIST + 17
-L_ROLLING_FRICTION = N_HIST + 18
-L_K_FIXED = N_HIST + 19  # a fixed linear stiffness (N/m); <= 0: from the moduli
-L_F_N = N_HIST + 20  # out: normal force (N)
-L_F_T = N_HIST + 21  # out, 3: tangential force on i (N)
-L_M_R = N_HIST + 24  # out, 3: rolling torque (N m)
-N_LANE_COLUMNS = N_HIST + 27
-
 # --- contact state per pool row (int8)
 TOUCH_NONE = 0
 TOUCH_LOADING = 1

@@ -4,7 +4,7 @@ Everything that depends on the choice of law or wall derives from these tables: 
 validation and parameter array, the time-step estimate, the damping calibration, the case schema's
 choices, and how a wall is packed for the kernels. The kernels are compiled for the integer ``code`` of
 the laws chosen (millsim.dem.law_choice); a new law adds its equation to :mod:`millsim.dem.contact_laws`, an
-entry here and one branch in :func:`millsim.dem.contact.contact_update_lanes`; a new wall type adds its class to
+entry here and one branch in :func:`millsim.dem.contact.contact_update`; a new wall type adds its class to
 :mod:`millsim.dem.walls`, an entry here and its detection to :mod:`millsim.dem.detection`.
 """
 
