@@ -154,9 +154,11 @@ def imminent_wall_contacts(src_row, chunk_bounds, slots):
     out = np.zeros(n_chunks, np.int64)
     for c in range(n_chunks):
         for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
-            touching = False
+            free = True
             for q in range(i * slots, (i + 1) * slots):
-                touching = touching or src_row[q] >= 0
-            if not touching:
+                if src_row[q] >= 0:
+                    free = False
+                    break
+            if free:
                 out[c] += 1
     return out
