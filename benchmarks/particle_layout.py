@@ -87,6 +87,8 @@ def main():
     ap.add_argument("--case", default="S", choices=sorted(drum_slice.CASES))
     ap.add_argument("--rounds", type=int, default=9)
     args = ap.parse_args()
+    if args.rounds < 1:
+        ap.error(f"--rounds {args.rounds}: give at least 1 round of timed windows")
     sim, omega, _ = drum_slice.build(args.case)
     sim.events.keep = False
     sim.run(0.3)
