@@ -131,16 +131,15 @@ def imminent_pair_contacts(pos, vel, radius, pair_start, pair_j, src_row, chunk_
         k = 0
         for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
             for p in range(pair_start[i], pair_start[i + 1]):
-                if src_row[p] >= 0:
-                    continue
+                # every listed pair is tested and counted by the outcome: which of them hold a contact is
+                # unpredictable, a branch on it costs more than the test
                 j = pair_j[p]
                 rsq = sphere_sphere(pos, i, j, periodic_z, lz)[3]
                 du = vel[i, 0] - vel[j, 0]
                 dv = vel[i, 1] - vel[j, 1]
                 dw = vel[i, 2] - vel[j, 2]
                 cut = radius[i] + radius[j] + gap + np.sqrt(du * du + dv * dv + dw * dw) * horizon
-                if rsq < cut * cut:
-                    k += 1
+                k += (rsq < cut * cut) & (src_row[p] < 0)
         out[c] = k
     return out
 
