@@ -117,6 +117,42 @@ def test_nearest_image_is_the_rounded_image_without_a_division():
         assert np.all(np.abs(got) <= 0.5 * lz)
 
 
+def test_wrapping_into_the_period_is_numpy_s_mod_to_the_last_bit():
+    # lo + np.mod(x - lo, L), the wrap the rebuild applies to the positions along a periodic axis
+    from millsim.dem.detection import wrap_into_period
+
+    rng = np.random.default_rng(5)
+    for lo, length in [(0.0, 0.2), (-0.1, 0.3), (0.05, 0.0125)]:
+        x = np.concatenate([rng.uniform(lo - 3 * length, lo + 4 * length, 50000), lo + length * np.arange(-4, 5),
+                            [lo - 1e-300, lo + length - 1e-17, -0.0, np.nan]])
+        values = np.column_stack([x, x, x])
+        wrap_into_period(values, 2, lo, length)
+        expected = lo + np.mod(x - lo, length)
+        np.testing.assert_array_equal(values[:, 2], expected)  # NaN where NaN
+        np.testing.assert_array_equal(np.signbit(values[:, 2]), np.signbit(expected))
+        np.testing.assert_array_equal(values[:, :2], np.column_stack([x, x]))  # the other columns untouched
+        inside = np.isfinite(x)
+        assert np.all((values[inside, 2] >= lo) & (values[inside, 2] <= lo + length))
+
+
+def test_chunks_share_the_pairs_and_particles_equally_as_searchsorted_on_linspace_would():
+    from millsim.dem.simulation import _balanced_chunks
+
+    rng = np.random.default_rng(6)
+    for n in (1, 2, 5, 100, 10240):
+        for n_chunks in (1, 2, 3, 8):
+            pairs = rng.integers(0, 12, n) * (rng.random(n) < 0.7)
+            start = np.concatenate([[0], np.cumsum(pairs)]).astype(np.int64)
+            work = start.astype(float) + np.arange(n + 1)  # pairs plus one unit per particle
+            expected = np.searchsorted(work, np.linspace(0.0, work[-1], n_chunks + 1))
+            expected[0], expected[-1] = 0, n
+            bounds = _balanced_chunks(start, n_chunks)
+            np.testing.assert_array_equal(bounds, np.unique(expected))
+            if bounds.size == n_chunks + 1:  # each share within one particle's work of the mean
+                share = np.diff(work[bounds])
+                assert np.all(np.abs(share - work[-1] / n_chunks) <= pairs.max() + 1)
+
+
 def _candidates():
     return (np.zeros(16, np.int64), np.zeros((16, 3)), np.zeros((16, 3)), np.zeros(16), np.zeros(16, np.int64))
 

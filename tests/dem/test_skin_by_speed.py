@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from millsim._validation import InputError
+from millsim.dem.neighbor import skins_by_speed
 from tests.dem.conftest import make_sim, steel, tumbling_lifter_drum
 from tests.dem.test_contact_pool import _touches_a_wall
 
@@ -25,6 +26,38 @@ def test_a_particle_s_skin_grows_with_its_speed_to_twice_the_skin_for_the_fastes
     assert sim.particle_skins() is None  # and so does one at rest
     with pytest.raises(InputError, match="skin_by_speed"):
         make_sim(steel(), "hertz", skin_by_speed="yes")
+
+
+def test_the_compiled_skins_are_the_numpy_rule_to_the_last_bit():
+    # v_ref = max(v_max / 2, np.quantile(|v|, 0.9)): a skin a bit off would list another pair at the margin
+    def rule(vel):
+        speed = np.sqrt((vel[:, 0] * vel[:, 0] + vel[:, 2] * vel[:, 2]) + vel[:, 1] * vel[:, 1])  # einsum's order
+        v_max = float(speed.max())
+        with np.errstate(invalid="ignore"):  # inf - inf in the quantile's interpolation
+            v_ref = max(0.5 * v_max, float(np.quantile(speed, 0.9)))
+        return 0.0075 * np.clip(speed / v_ref, 1.0, 2.0) if v_max > v_ref and np.isfinite(v_max) else None
+
+    rng = np.random.default_rng(3)
+    with_skins = 0
+    for n in [1, 2, 3, 7, 10, 11, 999, 1000, 1001, 10240]:
+        for case in range(6):
+            vel = rng.normal(0.0, 1.0, (n, 3)) * rng.uniform(0.0, 3.0, (n, 1))
+            if case == 1:
+                vel[: n // 2] = vel[0]  # ties
+            elif case == 2:
+                vel[n // 2] = np.nan
+            elif case == 3:
+                vel[n // 2] = np.inf
+            elif case == 4:
+                vel[:] = (0.0, -3.0, 0.0)  # falling as one
+            expected, skins = rule(vel), skins_by_speed(vel, 0.0075, 2.0, 0.9)
+            if expected is None:
+                assert skins.size == 0
+            else:
+                with_skins += 1
+                assert np.array_equal(skins, expected)
+    assert with_skins >= 25
+    assert skins_by_speed(np.zeros((0, 3)), 0.0075, 2.0, 0.9).size == 0
 
 
 def _tumbling(skin_by_speed, lists=True, check=None):

@@ -61,6 +61,21 @@ def nearest_image(dz, lz):
     return dz
 
 
+@njit(cache=True, parallel=True)
+def wrap_into_period(values, column, lo, length):
+    """``values[:, column]`` taken into [lo, lo + length) in place: lo + ((x - lo) mod length), the remainder with
+    the sign of ``length`` as numpy's ``np.mod`` computes it (fmod, then one length added where the signs
+    differ), so that the result is that of ``lo + np.mod(x - lo, length)`` to the last bit."""
+    for i in prange(values.shape[0]):
+        m = np.fmod(values[i, column] - lo, length)
+        if m != 0.0:
+            if (length < 0.0) != (m < 0.0):
+                m += length
+        else:
+            m = math.copysign(0.0, length)
+        values[i, column] = lo + m
+
+
 @njit(cache=True, inline="always")
 def sphere_sphere(pos, i, j, periodic_z, lz):
     """Separation vector x_i - x_j (nearest periodic image along z) and its squared length."""

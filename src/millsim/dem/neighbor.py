@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from millsim.dem.detection import nearest_image
+from millsim.dem.detection import nearest_image, wrap_into_period
 
 LEVEL_RATIO = 2.0
 PAIR_INDEX = np.int32  # partner indices of the list: half the bytes the pair loop streams each step
@@ -72,14 +72,14 @@ def _wrap(c, n):
     return c + n if c < 0 else c
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _bin_level(pos, members, lo, h, dims, periodic_z, zlo):
     """Counting sort of one level's particles into its cells. Returns (cell_start, cell_particles)."""
     nx, ny, nz = dims[0], dims[1], dims[2]
     ncell = nx * ny * nz
     counts = np.zeros(ncell + 1, np.int64)
     cell_of = np.empty(members.size, np.int64)
-    for k in range(members.size):
+    for k in prange(members.size):  # the cells in parallel, the counting sort itself in order
         i = members[k]
         cx = min(max(int((pos[i, 0] - lo[0]) / h[0]), 0), nx - 1)
         cy = min(max(int((pos[i, 1] - lo[1]) / h[1]), 0), ny - 1)
@@ -87,9 +87,9 @@ def _bin_level(pos, members, lo, h, dims, periodic_z, zlo):
             cz = _wrap(int(math.floor((pos[i, 2] - zlo) / h[2])), nz)
         else:
             cz = min(max(int((pos[i, 2] - lo[2]) / h[2]), 0), nz - 1)
-        c = (cz * ny + cy) * nx + cx
-        cell_of[k] = c
-        counts[c + 1] += 1
+        cell_of[k] = (cz * ny + cy) * nx + cx
+    for k in range(members.size):
+        counts[cell_of[k] + 1] += 1
     for c in range(ncell):
         counts[c + 1] += counts[c]
     fill = counts[:-1].copy()
@@ -124,6 +124,14 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
     the others skip it.
     """
     any_wide = extra_max > 0.0
+    # the candidates' loop tests without branching on the set-up: a nearest image across an infinite length is
+    # the separation itself, and a partner's extra skin is read as zero where no particle has one
+    lz_image = lz if periodic_z else np.inf
+    xyzr = cell_xyzr.ravel()
+    cell_extra = np.zeros(cell_particles_all.size)  # each candidate's extra skin, in cell order
+    if any_wide:
+        for kk in range(cell_particles_all.size):
+            cell_extra[kk] = extra[cell_particles_all[kk]]
     for kb in prange(blocks.size):
         b = blocks[kb]
         w = write_lo[block_bounds[b]] if exact else write_lo[b]
@@ -134,9 +142,10 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
             ri = radius[i]
             if any_wide and extra[i] > 0.0:
                 w, counts[i] = _scan_wide(i, xi, yi, zi, ri, skin, n_levels, los, hs, dims, starts_off, cells_off,
-                                          cell_start_all, cell_particles_all, cell_xyzr, periodic_z, zlo, lz,
-                                          level_rmax, extra, extra_max, w, w_end, pair_j)
+                                          cell_start_all, cell_particles_all, xyzr, periodic_z, zlo, lz_image,
+                                          level_rmax, extra[i], cell_extra, extra_max, w, w_end, pair_j)
                 continue
+            ri_skin = ri + skin
             out = 0
             for lj in range(li, n_levels):
                 nx, ny, nz = dims[lj, 0], dims[lj, 1], dims[lj, 2]
@@ -157,6 +166,8 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
                 if half:
                     oz_lo = 0
                 base = starts_off[lj]
+                off = cells_off[lj]
+                any_order = not (same and small_periodic)  # else a same-level pair is met twice: kept from j > i
                 for oz in range(oz_lo, oz_hi + 1):
                     if periodic_z:
                         ccz = _wrap(cz + oz, nz)
@@ -179,32 +190,34 @@ def _search(pos, radius, level, skin, n_levels, los, hs, dims, starts_off, cells
                         a = rank[i] + 1 if own_row else cell_start_all[base + c_row + x_lo]  # own cell: after i
                         e = cell_start_all[base + c_row + x_hi + 1]
                         for k in range(a, e):
-                            kk = cells_off[lj] + k
-                            if same and small_periodic and cell_particles_all[kk] <= i:
-                                continue
-                            dx = cell_xyzr[kk, 0] - xi
-                            dy = cell_xyzr[kk, 1] - yi
-                            dz = cell_xyzr[kk, 2] - zi
-                            if periodic_z:
-                                dz = nearest_image(dz, lz)
-                            cut = ri + cell_xyzr[kk, 3] + skin
-                            if dx * dx + dy * dy + dz * dz < cut * cut:
-                                if any_wide and extra[cell_particles_all[kk]] > 0.0:
-                                    continue  # the wide one lists it
-                                if w < w_end:
-                                    pair_j[w] = cell_particles_all[kk]
-                                w += 1
-                                out += 1
+                            # unsigned: the loads need no wrap-around of negative indices
+                            kk = np.uint64(off + k)
+                            b4 = np.uint64(4) * kk
+                            j = cell_particles_all[kk]
+                            dx = xyzr[b4] - xi
+                            dy = xyzr[b4 + np.uint64(1)] - yi
+                            dz = nearest_image(xyzr[b4 + np.uint64(2)] - zi, lz_image)
+                            cut = ri_skin + xyzr[b4 + np.uint64(3)]
+                            # which candidates are pairs cannot be predicted: the partner is written at the
+                            # cursor whatever the test says and the cursor advances by its outcome (a wide
+                            # partner lists the pair itself)
+                            hit = (dx * dx + dy * dy + dz * dz < cut * cut) & (cell_extra[kk] <= 0.0) & (
+                                any_order | (j > i))
+                            if w < w_end:
+                                pair_j[w] = j
+                            w += hit
+                            out += hit
             counts[i] = out
 
 
 @njit(cache=True, error_model="numpy")
 def _scan_wide(i, xi, yi, zi, ri, skin, n_levels, los, hs, dims, starts_off, cells_off, cell_start_all,
-               cell_particles_all, cell_xyzr, periodic_z, zlo, lz, level_rmax, extra, extra_max, w, w_end, pair_j):
-    """The pairs of a particle with a wider skin (``extra[i]`` > 0), from the cells of every level within its reach
-    r_i + r_max,l + skin + extra_i + extra_max; returns (write cursor, pairs found). A pair with another wide
-    particle is listed from the lower index."""
-    ei = extra[i]
+               cell_particles_all, xyzr, periodic_z, zlo, lz, level_rmax, ei, cell_extra, extra_max, w, w_end,
+               pair_j):
+    """The pairs of a particle with a wider skin (its extra ``ei`` > 0), from the cells of every level within its
+    reach r_i + r_max,l + skin + extra_i + extra_max; returns (write cursor, pairs found). ``xyzr``: the candidates'
+    x, y, z, r in cell order, flat; ``cell_extra``: their extra skins; ``lz``: the periodic length (inf: none). A
+    pair with another wide particle is listed from the lower index."""
     out = 0
     for lj in range(n_levels):
         nx, ny, nz = dims[lj, 0], dims[lj, 1], dims[lj, 2]
@@ -229,22 +242,19 @@ def _scan_wide(i, xi, yi, zi, ri, skin, n_levels, los, hs, dims, starts_off, cel
             for ccy in range(y_lo, y_hi + 1):
                 c_row = (ccz * ny + ccy) * nx
                 for k in range(cell_start_all[base + c_row + x_lo], cell_start_all[base + c_row + x_hi + 1]):
-                    kk = cells_off[lj] + k
+                    kk = np.uint64(cells_off[lj] + k)  # unsigned, branch-free: as in :func:`_search`
+                    b4 = np.uint64(4) * kk
                     j = cell_particles_all[kk]
-                    ej = extra[j]
-                    if j == i or (ej > 0.0 and j < i):
-                        continue
-                    dx = cell_xyzr[kk, 0] - xi
-                    dy = cell_xyzr[kk, 1] - yi
-                    dz = cell_xyzr[kk, 2] - zi
-                    if periodic_z:
-                        dz = nearest_image(dz, lz)
-                    cut = ri + cell_xyzr[kk, 3] + skin + (ei + ej)
-                    if dx * dx + dy * dy + dz * dz < cut * cut:
-                        if w < w_end:
-                            pair_j[w] = j
-                        w += 1
-                        out += 1
+                    ej = cell_extra[kk]
+                    dx = xyzr[b4] - xi
+                    dy = xyzr[b4 + np.uint64(1)] - yi
+                    dz = nearest_image(xyzr[b4 + np.uint64(2)] - zi, lz)
+                    cut = ri + xyzr[b4 + np.uint64(3)] + skin + (ei + ej)
+                    hit = (dx * dx + dy * dy + dz * dz < cut * cut) & (j != i) & ((ej <= 0.0) | (j > i))
+                    if w < w_end:
+                        pair_j[w] = j
+                    w += hit
+                    out += hit
     return w, out
 
 
@@ -272,6 +282,46 @@ def _gather_cells(pos, radius, cell_particles, cell_start, cells_off_l, cell_xyz
             cell_xyzr[kk, 2] = pos[i, 2]
             cell_xyzr[kk, 3] = radius[i]
             rank[i] = k
+
+
+@njit(cache=True, parallel=True)
+def skins_by_speed(vel, skin, cap, share):
+    """Each particle's skin, ``skin`` clip(|v_i| / v_ref, 1, ``cap``) (m), with v_ref = max(v_max / 2, v_q) and v_q
+    the ``share`` quantile of the speeds (numpy's linear quantile, to the last bit). An empty array where all keep
+    the one skin: no particle faster than v_ref, or a speed not finite. Simulation.particle_skins gives the rule's
+    reasons."""
+    n = vel.shape[0]
+    speed = np.empty(n)
+    for i in prange(n):
+        # summed in the order numpy's einsum sums them, so the skins are those of the numpy rule to the last bit
+        speed[i] = math.sqrt((vel[i, 0] * vel[i, 0] + vel[i, 2] * vel[i, 2]) + vel[i, 1] * vel[i, 1])
+    if n == 0:
+        return np.zeros(0)
+    v_max = 0.0
+    for i in range(n):
+        if not speed[i] <= v_max:
+            if not math.isfinite(speed[i]):
+                return np.zeros(0)  # the step loop stops on it; the list keeps the one skin meanwhile
+            v_max = speed[i]
+    # numpy's "linear" quantile: virtual index (n - 1) q between the sorted speeds below and above it
+    virtual = (n - 1) * share
+    below = int(math.floor(virtual))
+    above = min(below + 1, n - 1)
+    gamma = virtual - below
+    part = np.partition(speed, below)
+    a = part[below]
+    b = a
+    if above > below:
+        b = part[below + 1:].min()
+    diff = b - a
+    v_q = b - diff * (1.0 - gamma) if gamma >= 0.5 else a + diff * gamma
+    v_ref = max(0.5 * v_max, v_q)
+    if not v_max > v_ref:
+        return np.zeros(0)
+    out = np.empty(n)
+    for i in prange(n):
+        out[i] = skin * min(max(speed[i] / v_ref, 1.0), cap)
+    return out
 
 
 SEARCH_BLOCK = 512  # particles per block of the search (each block writes its own stretch of the list)
@@ -304,7 +354,7 @@ def build_pairs(pos, radius, skin, periodic_z=False, zlo=0.0, zhi=0.0, expected_
     if periodic_z and (lo[2] < zlo or hi[2] > zhi):
         # the search's nearest-image test holds for separations under 1.5 lz: bodies inside the box
         pos = pos.copy()
-        pos[:, 2] = zlo + np.mod(pos[:, 2] - zlo, lz)
+        wrap_into_period(pos, 2, zlo, lz)
         lo, hi = bounding_box(pos)
     los = np.zeros((n_levels, 3))
     hs = np.zeros((n_levels, 3))

@@ -18,10 +18,11 @@ import warnings
 from dataclasses import dataclass
 
 import numba
+from numba import njit
 import numpy as np
 
 from millsim._validation import InputError
-from millsim.dem.detection import mesh_triangle_lists, near_wall_particles
+from millsim.dem.detection import mesh_triangle_lists, near_wall_particles, wrap_into_period
 from millsim.dem.events import CollisionEvents
 from millsim.dem.kernels import collect_events, max_overlap_ratio, pair_property_tables
 from millsim.dem.layout import (
@@ -52,7 +53,7 @@ from millsim.dem.layout import (
     WALL_POOL_WIDTH,
 )
 from millsim.dem.materials import ContactModel, Materials
-from millsim.dem.neighbor import bounding_box, build_pairs, map_pairs
+from millsim.dem.neighbor import bounding_box, build_pairs, map_pairs, skins_by_speed
 from millsim.dem.pool import IMMINENT_GAP_SKINS, IMMINENT_STEPS, PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, \
     empty_pool, imminent_pair_contacts, imminent_wall_contacts, relayout
 from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
@@ -65,6 +66,7 @@ from millsim.dem.structures import Box, ContactTables, Model, PairContacts, Part
 from millsim.dem.walls import Cylinder, Floating, TriangleMesh, map_wall_slots
 
 SKIN_BY_SPEED_CAP = 2.0  # the widest skin of ``skin_by_speed``, in units of the skin (Simulation.particle_skins)
+SKIN_BY_SPEED_QUANTILE = 0.9  # v_ref is at least this quantile of the speeds: at most a tenth get a wider skin
 
 
 class SimulationUnstable(RuntimeError):
@@ -534,7 +536,7 @@ class Simulation:
         n = len(st)
         zlo, zhi = self.periodic_z or (0.0, 0.0)
         if self.periodic_z is not None:
-            st.position[:, 2] = zlo + np.mod(st.position[:, 2] - zlo, zhi - zlo)
+            wrap_into_period(st.position, 2, zlo, zhi - zlo)
         if first or self.n_rebuilds % self.sort_every == 0:
             self._sort_for_locality()
         new_index = self._pending_index
@@ -575,7 +577,9 @@ class Simulation:
         self.wall_contacts_lost += map_wall_slots(old.near, old.slot_wall, old.slot_row, new_index, near_pos, ns,
                                                   src, slot_wall)
         n_chunks = max(1, min(near.size, 8 * self.n_threads))
-        wall_chunks = np.linspace(0, near.size, n_chunks + 1).astype(np.int64)
+        # np.linspace(0, near.size, n_chunks + 1) truncated, without its cost
+        wall_chunks = (np.arange(n_chunks + 1) * (near.size / n_chunks)).astype(np.int64)
+        wall_chunks[-1] = near.size
         # a free row per near particle without a wall contact, where the headroom does not hold them: a bed
         # landing on a floor starts all its wall contacts at once
         imminent = imminent_wall_contacts(src, wall_chunks, ns)
@@ -600,8 +604,9 @@ class Simulation:
 
     def particle_skins(self):
         """Each particle's skin for the next list build with ``skin_by_speed`` (m): skin clip(|v_i| / v_ref, 1, 2),
-        with v_ref = max(v_max / 2, v_90) from the speeds now (v_90: the 90th percentile); None while no particle is
-        faster than v_ref (all have the skin).
+        with v_ref = max(v_max / 2, v_90) from the speeds now (v_90: their 90th percentile, numpy's linear quantile;
+        compiled in :func:`millsim.dem.neighbor.skins_by_speed`); None while no particle is faster than v_ref (all
+        have the skin).
 
         A pair is listed within r_i + r_j + (s_i + s_j) / 2 and the list holds while each particle moves less than
         s_i / 2: the fastest bodies (a mill's cataracting stream, where neighbours are few) get the wider skins, the
@@ -609,14 +614,8 @@ class Simulation:
         keeps the one skin). At most twice the skin: a mesh's triangle lists take a periodic end's image for centres
         within one skin of it, which covers a move of s_i / 2.
         """
-        speed = np.sqrt(np.einsum("ij,ij->i", self.state.velocity, self.state.velocity))
-        if speed.size == 0:
-            return None
-        v_max = float(speed.max())
-        v_ref = max(0.5 * v_max, float(np.quantile(speed, 0.9)))
-        if not (v_max > v_ref and math.isfinite(v_max)):
-            return None
-        return self.skin * np.clip(speed / v_ref, 1.0, SKIN_BY_SPEED_CAP)
+        skins = skins_by_speed(self.state.velocity, self.skin, SKIN_BY_SPEED_CAP, SKIN_BY_SPEED_QUANTILE)
+        return skins if skins.size else None
 
     def _wall_list_skin(self):
         """The skin the meshes' list grids must cover: a particle with its own skin reaches (s_i - skin) / 2 beyond
@@ -876,8 +875,27 @@ def _balanced_chunks(pair_start, n_chunks):
     n = pair_start.size - 1
     if n == 0:
         return np.zeros(2, np.int64)
-    work = pair_start.astype(float) + np.arange(n + 1)  # pairs plus one unit per particle
-    targets = np.linspace(0, work[-1], n_chunks + 1)
-    bounds = np.searchsorted(work, targets).astype(np.int64)
-    bounds[0], bounds[-1] = 0, n
-    return np.unique(bounds)
+    return np.unique(_work_bounds(pair_start, n_chunks))
+
+
+@njit(cache=True)
+def _work_bounds(pair_start, n_chunks):
+    """The first particle of each of ``n_chunks`` equal shares of the work, the pairs plus one unit per particle
+    (work_i = pair_start[i] + i): the targets k W / n_chunks as ``np.linspace`` makes them, each found as
+    ``np.searchsorted`` (left) would find it in the work's array, without making it."""
+    n = pair_start.size - 1
+    total = float(pair_start[n] + n)
+    step = total / n_chunks
+    bounds = np.empty(n_chunks + 1, np.int64)
+    for k in range(n_chunks + 1):
+        target = total if k == n_chunks else k * step
+        lo, hi = 0, n + 1
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if float(pair_start[mid] + mid) < target:
+                lo = mid + 1
+            else:
+                hi = mid
+        bounds[k] = lo
+    bounds[0], bounds[n_chunks] = 0, n
+    return bounds
