@@ -10,7 +10,9 @@ bit for bit the same when the change should not move a number, which the script 
 
 Each checkout is a repository root (its ``src/millsim`` and ``benchmarks/drum_slice.py`` are used). Prints the
 ns per particle-step of each window and the medians; with ``--profile`` the windows run with the step loop's
-per-kernel timers and each kernel's medians are printed too. The first run compiles both copies (minutes).
+per-kernel timers and each kernel's medians are printed too. With ``--rebuilds N`` each round times N
+neighbour-list rebuilds of the state reached instead of a window (ns per particle and rebuild, the median of the
+N), and the two lists are compared at the end. The first run compiles both copies (minutes).
 
 The copy built second runs slower by a few per cent whatever it is (on this 2-core machine, case S, the same
 code as both: 3.5 % on the medians, up to 15 % in late windows): run both orders and take
@@ -58,7 +60,13 @@ def main(argv=None):
     ap.add_argument("--work", help="folder for the two copies (kept: their compiled kernels are cached there)")
     ap.add_argument("--profile", action="store_true",
                     help="run the windows with the step loop's per-kernel timers and print each kernel's medians")
+    ap.add_argument("--rebuilds", type=int, default=0,
+                    help="time this many neighbour-list rebuilds of the state per round instead of a window")
     args = ap.parse_args(argv)
+    if args.rebuilds < 0:
+        ap.error(f"--rebuilds = {args.rebuilds}: it must be >= 0 (0: time windows instead)")
+    if args.rounds < 1:
+        ap.error(f"--rounds = {args.rounds}: it must be >= 1")
     work = Path(args.work or tempfile.mkdtemp(prefix="millsim-versions-"))
     work.mkdir(parents=True, exist_ok=True)
     for checkout, name in ((args.old, "millsim_a"), (args.new, "millsim_b")):
@@ -81,6 +89,9 @@ def main(argv=None):
         print(f"{name} ({args.old if name == 'millsim_a' else args.new}): {len(sim.state)} particles ready",
               flush=True)
     n = len(sims["millsim_a"].state)
+    if args.rebuilds:
+        _time_rebuilds(sims, n, args.rounds, args.rebuilds)
+        return
     ns = {name: [] for name in sims}
     split = {name: [] for name in sims}
     for r in range(args.rounds):
@@ -104,6 +115,29 @@ def main(argv=None):
     same = np.array_equal(a.position, b.position) and np.array_equal(a.velocity, b.velocity)
     print(f"positions and velocities bit for bit the same: {same} (largest position difference "
           f"{float(np.abs(a.position - b.position).max()):.3g} m)")
+
+
+def _time_rebuilds(sims, n, rounds, per_round):
+    """Rebuild each version's neighbour list ``per_round`` times in turn for ``rounds`` rounds (alternating which
+    goes first) on the state they reached, and print the medians; the lists must come out the same."""
+    ns = {name: [] for name in sims}
+    for r in range(rounds):
+        for name in (("millsim_a", "millsim_b") if r % 2 == 0 else ("millsim_b", "millsim_a")):
+            times = []
+            for _ in range(per_round):
+                t0 = time.perf_counter()
+                sims[name]._rebuild(in_run=True)  # the rebuild the step loop asks for, on an unchanged state
+                times.append(time.perf_counter() - t0)
+            ns[name].append(np.median(times) * 1e9 / n)
+        print(f"round {r}: a {ns['millsim_a'][-1]:.1f}, b {ns['millsim_b'][-1]:.1f} ns per particle and rebuild",
+              flush=True)
+    for name, v in ns.items():
+        print(f"{name}: median {np.median(v):.1f}, least {min(v):.1f} ns per particle and rebuild")
+    ratios = np.array(ns["millsim_b"]) / np.array(ns["millsim_a"])
+    print(f"b / a per round: median {np.median(ratios):.3f} (from {ratios.min():.3f} to {ratios.max():.3f})")
+    a, b = sims["millsim_a"]._pairs, sims["millsim_b"]._pairs
+    same = np.array_equal(a.start, b.start) and np.array_equal(a.j, b.j)
+    print(f"neighbour lists the same: {same}")
 
 
 if __name__ == "__main__":
