@@ -3,7 +3,7 @@
     python benchmarks/particle_layout.py [--case S] [--rounds 9]
 
 The engine keeps each particle quantity in an array of its own (position, velocity, spin, radius, mass, material),
-so a contact reads body j from six places in memory. Here the pair kernel's source is rewritten to read them from
+so a contact reads body j from six places in memory. Here the pair kernel's chunk work is rewritten to read them from
 packed rows instead, in two layouts: one row of 16 floats per particle (position, velocity, spin, radius, mass,
 material), and a row of 4 (position, radius: what the walk through the neighbour list reads for every listed pair)
 beside a row of 8 (velocity, spin, mass, material: what a touching contact reads besides). The case is settled and
@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -34,7 +34,7 @@ from millsim.dem.structures import Particles  # noqa: E402
 
 # what the rewritten kernels read instead of the particle arrays; each replacement must match (checked)
 ROWS16 = [
-    ("def pair_forces(particles,", "def pair_forces_rows(rows, particles,"),
+    ("def _pair_forces_of_chunk(c, particles,", "def chunk_rows(c, rows, particles,"),
     ("pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity", "pos = rows"),
     ("ri = radius[i]", "ri = rows[i, 9]"),
     ("mi = material[i]", "mi = np.int64(rows[i, 11])"),
@@ -45,7 +45,7 @@ ROWS16 = [
     ("mass[j]", "rows[j, 10]"),
 ]
 ROWS4_8 = [
-    ("def pair_forces(particles,", "def pair_forces_rows(hot, rows, particles,"),
+    ("def _pair_forces_of_chunk(c, particles,", "def chunk_rows(c, hot, rows, particles,"),
     ("pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity", "pos = hot"),
     ("ri = radius[i]", "ri = hot[i, 3]"),
     ("mi = material[i]", "mi = np.int64(rows[i, 7])"),
@@ -69,17 +69,44 @@ def _relative_velocity_rows(q, v, w, i, j, ri, rj, nx, ny, nz):
     return vrx, vry, vrz, q[i, w] - q[j, w], q[i, w + 1] - q[j, w + 1], q[i, w + 2] - q[j, w + 2]
 
 
-def rewritten_pair_kernel(replacements):
-    """``kernels.pair_forces`` compiled again with the particle reads replaced (its own module's names in scope)."""
-    source = textwrap.dedent(inspect.getsource(kernels.pair_forces.py_func))
+def rewritten_chunk_kernel(replacements):
+    """``kernels._pair_forces_of_chunk`` compiled again with the particle reads replaced (its own module's names in
+    scope)."""
+    source = textwrap.dedent(inspect.getsource(kernels._pair_forces_of_chunk.py_func))
     for old, new in replacements:
         if old not in source:
-            raise SystemExit(f"pair_forces no longer contains {old!r}: update this benchmark's replacements")
+            raise SystemExit(f"_pair_forces_of_chunk no longer contains {old!r}: update this benchmark's replacements")
         source = source.replace(old, new)
     source = source.replace("@njit(cache=True, ", "@njit(")  # not cached: its source is not in a file
     scope = dict(vars(kernels), _relative_velocity_rows=_relative_velocity_rows)
     exec(compile(source, "<pair_forces_rows>", "exec"), scope)
-    return scope["pair_forces_rows"]
+    return scope["chunk_rows"]
+
+
+def rows16_pair_kernel():
+    """``kernels.pair_forces`` reading the particles from one row of 16 per particle."""
+    chunk = rewritten_chunk_kernel(ROWS16)
+
+    @njit(parallel=True)
+    def pair_forces_rows(rows, particles, pairs, contact, law, box, dt, time, force_buf, torque_buf, ended_count,
+                         ended_rows, dropped):
+        for c in prange(pairs.chunks.size - 1):
+            ended_count[c], dropped[c] = chunk(np.int64(c), rows, particles, pairs, contact, law, box, dt, time,
+                                               force_buf[c], torque_buf[c], ended_rows)
+    return pair_forces_rows
+
+
+def rows4_8_pair_kernel():
+    """``kernels.pair_forces`` reading the particles from a row of 4 and a row of 8 per particle."""
+    chunk = rewritten_chunk_kernel(ROWS4_8)
+
+    @njit(parallel=True)
+    def pair_forces_rows(hot, rows, particles, pairs, contact, law, box, dt, time, force_buf, torque_buf, ended_count,
+                         ended_rows, dropped):
+        for c in prange(pairs.chunks.size - 1):
+            ended_count[c], dropped[c] = chunk(np.int64(c), hot, rows, particles, pairs, contact, law, box, dt, time,
+                                               force_buf[c], torque_buf[c], ended_rows)
+    return pair_forces_rows
 
 
 def main():
@@ -109,7 +136,7 @@ def main():
     rows16[:, 9], rows16[:, 10], rows16[:, 11] = st.radius, st.mass, st.material
     hot = np.concatenate([st.position, st.radius[:, None]], axis=1)
     rows8 = np.concatenate([st.velocity, st.angular_velocity, st.mass[:, None], st.material[:, None]], axis=1)
-    k16, k48 = rewritten_pair_kernel(ROWS16), rewritten_pair_kernel(ROWS4_8)
+    k16, k48 = rows16_pair_kernel(), rows4_8_pair_kernel()
     tail = (pairs, model.contact, sim._law, model.box, sim.time_step, sim.time, fb, tb, ended, ended_rows, dropped)
     kernels_by_name = {
         "particle arrays": lambda: kernels.pair_forces(particles, *tail),

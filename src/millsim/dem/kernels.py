@@ -61,7 +61,7 @@ CONTACT_FASTMATH = {"contract"}
 INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each keeps its own largest displacement)
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath=CONTACT_FASTMATH)
+@njit(cache=True, parallel=True)
 def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
@@ -71,6 +71,19 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
     segment exhausted is counted in ``dropped`` and skipped (the step loop rebuilds, with fresh headroom, long
     before that can happen).
     """
+    # the chunk's work is a function of its own, called from a small parallel loop (as the walls'): compiled inside
+    # the parfor, each choice of laws took Numba twice as long to compile
+    for c in prange(pairs.chunks.size - 1):
+        # the buffers are zero on entry: finish_step empties them as it sums
+        ended_count[c], dropped[c] = _pair_forces_of_chunk(np.int64(c), particles, pairs, contact, law, box, dt, time,
+                                                           force_buf[c], torque_buf[c], ended_rows)
+
+
+# compiled without Numba's reference counting (it allocates nothing), as the walls' chunk work
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTACT_FASTMATH)
+def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, tb, ended_rows):
+    """The work of :func:`pair_forces` for the particles of chunk ``c``, into its buffers ``fb``, ``tb``; returns
+    (contacts ended, contacts dropped)."""
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     radius, mass, material = particles.radius, particles.mass, particles.material
     pair_start, pair_j, pair_row, hist, touch = pairs.start, pairs.j, pairs.row, pairs.hist, pairs.touch
@@ -80,85 +93,80 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
         contact.normal_stiffness
     model = contact.params
     periodic_z, lz = box.periodic_z, box.lz
-    n_chunks = chunk_bounds.size - 1
-    for c in prange(n_chunks):
-        fb = force_buf[c]  # zero on entry: finish_step empties them as it sums
-        tb = torque_buf[c]
-        n_ended = 0
-        n_dropped = 0
-        for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
-            ri = radius[i]
-            mi = material[i]
-            for p in range(pair_start[i], pair_start[i + 1]):
-                j = pair_j[p]
-                row = pair_row[p]
-                dx, dy, dz, rsq = sphere_sphere(pos, i, j, periodic_z, lz)
-                rj = radius[j]
-                rsum = ri + rj
-                if rsq >= rsum * rsum:
-                    if row >= 0 and touch[row] != TOUCH_NONE and touch[row] != TOUCH_ENDED:
-                        # separated during this step: close the integrals with the last relative motion
-                        d = math.sqrt(rsq)
-                        nx, ny, nz = dx / d, dy / d, dz / d
-                        vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz)
-                        vn = vrx * nx + vry * ny + vrz * nz
-                        wn = wrx * nx + wry * ny + wrz * nz
-                        contact_separate(hist, row, rsum - d, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
-                                         (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
-                                         (wrz - wn * nz) * dt)
-                        # the contact point: the surface of i towards j (wrapped into the box by the driver)
-                        contact_record_point(hist, row, pos[i, 0] - ri * nx, pos[i, 1] - ri * ny, pos[i, 2] - ri * nz)
-                        touch[row] = TOUCH_ENDED
-                        if n_ended < ended_rows.shape[1]:
-                            ended_rows[c, n_ended, 0] = i
-                            ended_rows[c, n_ended, 1] = p
-                        n_ended += 1
-                    continue
+    n_ended = 0
+    n_dropped = 0
+    for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
+        ri = radius[i]
+        mi = material[i]
+        for p in range(pair_start[i], pair_start[i + 1]):
+            j = pair_j[p]
+            row = pair_row[p]
+            dx, dy, dz, rsq = sphere_sphere(pos, i, j, periodic_z, lz)
+            rj = radius[j]
+            rsum = ri + rj
+            if rsq >= rsum * rsum:
+                if row >= 0 and touch[row] != TOUCH_NONE and touch[row] != TOUCH_ENDED:
+                    # separated during this step: close the integrals with the last relative motion
+                    d = math.sqrt(rsq)
+                    nx, ny, nz = dx / d, dy / d, dz / d
+                    vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, ri, rj, nx, ny, nz)
+                    vn = vrx * nx + vry * ny + vrz * nz
+                    wn = wrx * nx + wry * ny + wrz * nz
+                    contact_separate(hist, row, rsum - d, (vrx - vn * nx) * dt, (vry - vn * ny) * dt,
+                                     (vrz - vn * nz) * dt, (wrx - wn * nx) * dt, (wry - wn * ny) * dt,
+                                     (wrz - wn * nz) * dt)
+                    # the contact point: the surface of i towards j (wrapped into the box by the driver)
+                    contact_record_point(hist, row, pos[i, 0] - ri * nx, pos[i, 1] - ri * ny, pos[i, 2] - ri * nz)
+                    touch[row] = TOUCH_ENDED
+                    if n_ended < ended_rows.shape[1]:
+                        ended_rows[c, n_ended, 0] = i
+                        ended_rows[c, n_ended, 1] = p
+                    n_ended += 1
+                continue
+            if row < 0:
+                row = pool_take(pool_free, pool_lo, pool_n_free, c)
                 if row < 0:
-                    row = pool_take(pool_free, pool_lo, pool_n_free, c)
-                    if row < 0:
-                        n_dropped += 1
-                        continue
-                    touch[row] = TOUCH_NONE
-                    pair_row[p] = row
-                d = math.sqrt(rsq)
-                nx, ny, nz = dx / d, dy / d, dz / d
-                delta = rsum - d
-                # lever arms to one common contact point (arm_i + arm_j = d), so that the pair's
-                # torques conserve angular momentum exactly
-                arm_i = ri - 0.5 * delta
-                arm_j = rj - 0.5 * delta
-                vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, arm_i, arm_j, nx, ny, nz)
-                mj = material[j]
-                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-                r_eff = ri * rj / rsum
-                i_roll = epsd_rolling_inertia(mass[i], ri, mass[j], rj)
-                f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
-                    hist, row, touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
-                    y_eff_tab[mi, mj], g_eff_tab[mi, mj], gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj],
-                    mur_tab[mi, mj], kn_tab[mi, mj], law, model, dt, time)
-                touch[row] = t_new
-                fx = f_n * nx + ftx
-                fy = f_n * ny + fty
-                fz = f_n * nz + ftz
-                fb[i, 0] += fx
-                fb[i, 1] += fy
-                fb[i, 2] += fz
-                fb[j, 0] -= fx
-                fb[j, 1] -= fy
-                fb[j, 2] -= fz
-                # n x Ft
-                cx = ny * ftz - nz * fty
-                cy = nz * ftx - nx * ftz
-                cz = nx * fty - ny * ftx
-                tb[i, 0] += -arm_i * cx - mrx
-                tb[i, 1] += -arm_i * cy - mry
-                tb[i, 2] += -arm_i * cz - mrz
-                tb[j, 0] += -arm_j * cx + mrx
-                tb[j, 1] += -arm_j * cy + mry
-                tb[j, 2] += -arm_j * cz + mrz
-        ended_count[c] = n_ended
-        dropped[c] = n_dropped
+                    n_dropped += 1
+                    continue
+                touch[row] = TOUCH_NONE
+                pair_row[p] = row
+            d = math.sqrt(rsq)
+            nx, ny, nz = dx / d, dy / d, dz / d
+            delta = rsum - d
+            # lever arms to one common contact point (arm_i + arm_j = d), so that the pair's
+            # torques conserve angular momentum exactly
+            arm_i = ri - 0.5 * delta
+            arm_j = rj - 0.5 * delta
+            vrx, vry, vrz, wrx, wry, wrz = _relative_velocity(vel, omega, i, j, arm_i, arm_j, nx, ny, nz)
+            mj = material[j]
+            m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+            r_eff = ri * rj / rsum
+            i_roll = epsd_rolling_inertia(mass[i], ri, mass[j], rj)
+            f_n, ftx, fty, ftz, mrx, mry, mrz, t_new = contact_update(
+                hist, row, touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
+                y_eff_tab[mi, mj], g_eff_tab[mi, mj], gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj],
+                mur_tab[mi, mj], kn_tab[mi, mj], law, model, dt, time)
+            touch[row] = t_new
+            fx = f_n * nx + ftx
+            fy = f_n * ny + fty
+            fz = f_n * nz + ftz
+            fb[i, 0] += fx
+            fb[i, 1] += fy
+            fb[i, 2] += fz
+            fb[j, 0] -= fx
+            fb[j, 1] -= fy
+            fb[j, 2] -= fz
+            # n x Ft
+            cx = ny * ftz - nz * fty
+            cy = nz * ftx - nx * ftz
+            cz = nx * fty - ny * ftx
+            tb[i, 0] += -arm_i * cx - mrx
+            tb[i, 1] += -arm_i * cy - mry
+            tb[i, 2] += -arm_i * cz - mrz
+            tb[j, 0] += -arm_j * cx + mrx
+            tb[j, 1] += -arm_j * cy + mry
+            tb[j, 2] += -arm_j * cz + mrz
+    return n_ended, n_dropped
 
 
 @njit(cache=True, inline="always")
