@@ -28,7 +28,7 @@ def test_a_particle_s_skin_grows_with_its_speed_to_twice_the_skin_for_the_fastes
         make_sim(steel(), "hertz", skin_by_speed="yes")
 
 
-def test_the_compiled_skins_are_the_numpy_rule_to_the_last_bit():
+def test_the_skins_are_the_numpy_rule_to_the_last_bit():
     # v_ref = max(v_max / 2, np.quantile(|v|, 0.9)): a skin a bit off would list another pair at the margin
     def rule(vel):
         speed = np.sqrt((vel[:, 0] * vel[:, 0] + vel[:, 2] * vel[:, 2]) + vel[:, 1] * vel[:, 1])  # einsum's order

@@ -285,43 +285,43 @@ def _gather_cells(pos, radius, cell_particles, cell_start, cells_off_l, cell_xyz
 
 
 @njit(cache=True, parallel=True)
+def particle_speeds(vel):
+    """|v_i| of each particle (m/s), summed in the order numpy's einsum sums the squares ((x² + z²) + y²), so that
+    the skins are those of the numpy rule to the last bit."""
+    n = vel.shape[0]
+    speed = np.empty(n)
+    for i in prange(n):
+        speed[i] = math.sqrt((vel[i, 0] * vel[i, 0] + vel[i, 2] * vel[i, 2]) + vel[i, 1] * vel[i, 1])
+    return speed
+
+
 def skins_by_speed(vel, skin, cap, share):
     """Each particle's skin, ``skin`` clip(|v_i| / v_ref, 1, ``cap``) (m), with v_ref = max(v_max / 2, v_q) and v_q
     the ``share`` quantile of the speeds (numpy's linear quantile, to the last bit). An empty array where all keep
     the one skin: no particle faster than v_ref, or a speed not finite. Simulation.particle_skins gives the rule's
     reasons."""
-    n = vel.shape[0]
-    speed = np.empty(n)
-    for i in prange(n):
-        # summed in the order numpy's einsum sums them, so the skins are those of the numpy rule to the last bit
-        speed[i] = math.sqrt((vel[i, 0] * vel[i, 0] + vel[i, 2] * vel[i, 2]) + vel[i, 1] * vel[i, 1])
+    speed = particle_speeds(vel)
+    n = speed.size
     if n == 0:
         return np.zeros(0)
-    v_max = 0.0
-    for i in range(n):
-        if not speed[i] <= v_max:
-            if not math.isfinite(speed[i]):
-                return np.zeros(0)  # the step loop stops on it; the list keeps the one skin meanwhile
-            v_max = speed[i]
-    # numpy's "linear" quantile: virtual index (n - 1) q between the sorted speeds below and above it
+    v_max = float(speed.max())
+    if not math.isfinite(v_max):
+        return np.zeros(0)  # the step loop stops on it; the list keeps the one skin meanwhile
+    # numpy's "linear" quantile: virtual index (n - 1) q between the sorted speeds below and above it, the two
+    # order statistics from numpy's partition (compiled, a partition costs every fresh machine seconds of compile)
     virtual = (n - 1) * share
     below = int(math.floor(virtual))
     above = min(below + 1, n - 1)
     gamma = virtual - below
     part = np.partition(speed, below)
-    a = part[below]
-    b = a
-    if above > below:
-        b = part[below + 1:].min()
+    a = float(part[below])
+    b = float(part[below + 1:].min()) if above > below else a  # the next order statistic: the least above
     diff = b - a
     v_q = b - diff * (1.0 - gamma) if gamma >= 0.5 else a + diff * gamma
     v_ref = max(0.5 * v_max, v_q)
     if not v_max > v_ref:
         return np.zeros(0)
-    out = np.empty(n)
-    for i in prange(n):
-        out[i] = skin * min(max(speed[i] / v_ref, 1.0), cap)
-    return out
+    return skin * np.clip(speed / v_ref, 1.0, cap)
 
 
 SEARCH_BLOCK = 512  # particles per block of the search (each block writes its own stretch of the list)

@@ -605,7 +605,7 @@ class Simulation:
     def particle_skins(self):
         """Each particle's skin for the next list build with ``skin_by_speed`` (m): skin clip(|v_i| / v_ref, 1, 2),
         with v_ref = max(v_max / 2, v_90) from the speeds now (v_90: their 90th percentile, numpy's linear quantile;
-        compiled in :func:`millsim.dem.neighbor.skins_by_speed`); None while no particle is faster than v_ref (all
+        computed by :func:`millsim.dem.neighbor.skins_by_speed`); None while no particle is faster than v_ref (all
         have the skin).
 
         A pair is listed within r_i + r_j + (s_i + s_j) / 2 and the list holds while each particle moves less than
