@@ -72,7 +72,7 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
     before that can happen).
     """
     # the chunk's work is a function of its own, called from a small parallel loop (as the walls'): compiled inside
-    # the parfor, each choice of laws took Numba twice as long to compile
+    # the parfor it takes Numba longer to compile, and it is compiled again for each choice of laws
     for c in prange(pairs.chunks.size - 1):
         # the buffers are zero on entry: finish_step empties them as it sums
         ended_count[c], dropped[c] = _pair_forces_of_chunk(np.int64(c), particles, pairs, contact, law, box, dt, time,
