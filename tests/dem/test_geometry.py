@@ -295,7 +295,8 @@ def test_the_rebuilds_triangle_lists_give_the_grid_searchs_contacts_bit_for_bit(
     assert np.array_equal(listed.wall_torque, searched.wall_torque)
 
     def tumbling(lists):
-        sim = tumbling_lifter_drum(4.0, 0.3)
+        # a skin of the smallest radius: a band of it at each periodic end holds enough spheres to test the images
+        sim = tumbling_lifter_drum(4.0, 0.3, skin=0.005)
         sim.mesh_triangle_lists = lists
         sim.run(0.4)
         return sim

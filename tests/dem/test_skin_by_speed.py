@@ -1,12 +1,32 @@
-"""A skin per particle set by its speed: the rule, and a tumbling drum that misses no contact with it."""
+"""The neighbour-list skin: its default, a skin per particle set by its speed, and a tumbling drum that misses no
+contact with it."""
 
 import numpy as np
 import pytest
 
 from millsim._validation import InputError
 from millsim.dem.neighbor import skins_by_speed
+from millsim.dem.simulation import default_skin
 from tests.dem.conftest import make_sim, steel, tumbling_lifter_drum
 from tests.dem.test_contact_pool import _touches_a_wall
+
+
+def test_the_default_skin_is_three_quarters_of_the_smallest_radius_for_one_size_and_the_radius_for_a_spread():
+    one_size = np.array([0.0075, 0.0075, 0.01])  # within a factor 2: one level of the search's grids
+    assert default_skin(one_size) == 0.75 * 0.0075
+    assert default_skin(np.array([0.004, 0.005, 0.05])) == 0.004  # a SAG charge's 4 to 50 mm
+    assert default_skin(np.array([0.0075, 0.0149])) == 0.75 * 0.0075
+    assert default_skin(np.array([0.0075, 0.015])) == 0.0075  # twice the smallest: two levels
+    # fragments expected under half the smallest make the charge a spread, the skin still taken from the bodies there
+    assert default_skin(one_size, expected_radii=[0.003]) == 0.0075
+    sim = make_sim(steel(), "hertz")
+    sim.add_particles(np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]]), 0.006, "steel")
+    sim.run(steps=1)
+    assert sim.skin == 0.75 * 0.006
+    given = make_sim(steel(), "hertz", skin=0.002)
+    given.add_particles(np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]]), 0.006, "steel")
+    given.run(steps=1)
+    assert given.skin == 0.002
 
 
 def test_a_particle_s_skin_grows_with_its_speed_to_twice_the_skin_for_the_fastest_tenth():

@@ -53,7 +53,7 @@ from millsim.dem.layout import (
     WALL_POOL_WIDTH,
 )
 from millsim.dem.materials import ContactModel, Materials
-from millsim.dem.neighbor import bounding_box, build_pairs, map_pairs, skins_by_speed
+from millsim.dem.neighbor import LEVEL_RATIO, bounding_box, build_pairs, map_pairs, skins_by_speed
 from millsim.dem.pool import IMMINENT_GAP_SKINS, IMMINENT_STEPS, PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, \
     empty_pool, imminent_pair_contacts, imminent_wall_contacts, relayout
 from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
@@ -67,6 +67,24 @@ from millsim.dem.walls import Cylinder, Floating, TriangleMesh, map_wall_slots
 
 SKIN_BY_SPEED_CAP = 2.0  # the widest skin of ``skin_by_speed``, in units of the skin (Simulation.particle_skins)
 SKIN_BY_SPEED_QUANTILE = 0.9  # v_ref is at least this quantile of the speeds: at most a tenth get a wider skin
+SKIN_ONE_SIZE = 0.75  # the default skin, in smallest radii, of a charge whose bodies are all within a factor 2 in size
+SKIN_SPREAD = 1.0  # ... and of one spread wider
+
+
+def default_skin(radius, expected_radii=()):
+    """The neighbour-list skin when none is asked for (m): SKIN_ONE_SIZE r_min where every body, present or
+    expected (fragments), is within a factor 2 of the smallest in size, otherwise SKIN_SPREAD r_min.
+
+    Chosen by measurement (VALIDATION.md, 2026-12-25): a charge of one size lists some six pairs per contact within
+    one radius, so a thinner shell saves more in the pair loop than its rebuilds cost (cases S and M, 0.7-0.8 r
+    fastest); a wide distribution's list is mostly its contacts, and its rebuilds cost more (case SAG, r_min fastest).
+    """
+    r = np.asarray(radius, float)
+    r_min = float(r.min())
+    r_max = max([float(r.max())] + [float(x) for x in expected_radii])
+    r_low = min([r_min] + [float(x) for x in expected_radii])
+    one_size = r_max < LEVEL_RATIO * r_low
+    return (SKIN_ONE_SIZE if one_size else SKIN_SPREAD) * r_min
 
 
 class SimulationUnstable(RuntimeError):
@@ -90,9 +108,9 @@ class Simulation:
     periodic_z: (z_lo, z_hi) for a periodic boundary along z, or None.
     time_step: s; None chooses ``time_step_fraction`` of the Rayleigh time of the smallest particle
         (Hertz) or 1/20 of the shortest linear contact duration (linear, hysteretic laws).
-    skin: neighbour-list skin (m); None takes the smallest particle radius (0.5 d_min; LIGGGHTS
-        decks often use 0.25 d). With history pooled per contact a wider skin costs a few bytes per
-        pair and halves the rebuilds (VALIDATION.md, case M).
+    skin: neighbour-list skin (m); None takes 0.75 of the smallest particle radius where all bodies are within a
+        factor 2 in size, the smallest radius where they spread wider (:func:`default_skin`; LIGGGHTS decks often use
+        0.25 d). A wider skin lists more pairs and rebuilds less often.
     skin_by_speed: give each particle, at every list build, a skin of its own, up to twice the skin for the fastest
         tenth and at most in proportion to its speed (:meth:`particle_skins`). The list then
         holds until some particle has moved half its own skin, which the fast few no longer set for all (case S:
@@ -459,7 +477,8 @@ class Simulation:
             self.time_step = float(self.requested_time_step)
         else:
             self.time_step = float(recommended)
-        self.skin = float(self.requested_skin) if self.requested_skin is not None else float(st.radius.min())
+        self.skin = float(self.requested_skin) if self.requested_skin is not None else default_skin(
+            st.radius, [r for r, _ in self.expected_bodies])
         dens, youngs, poisson = self.materials.property_arrays()
         y_eff, g_eff = pair_property_tables(youngs, poisson)
         gamma, rest, mu, mur, kn = self.materials.tables(self.contact)
