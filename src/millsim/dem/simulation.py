@@ -113,8 +113,8 @@ class Simulation:
         0.25 d). A wider skin lists more pairs and rebuilds less often.
     skin_by_speed: give each particle, at every list build, a skin of its own, up to twice the skin for the fastest
         tenth and at most in proportion to its speed (:meth:`particle_skins`). The list then
-        holds until some particle has moved half its own skin, which the fast few no longer set for all (case S:
-        a rebuild every 23 steps instead of 15; VALIDATION.md). False: one skin for all.
+        holds until some particle has moved half its own skin, which the fast few no longer set for all (case S
+        with a skin of one radius: a rebuild every 23 steps instead of 15; VALIDATION.md). False: one skin for all.
     max_overlap_fraction: a pair overlap beyond this fraction of the smaller radius stops the run
         (default 0.4: soft mill contacts at E = 1e8 Pa reach 15-20 % in impacts at 5 m/s by design).
     """
