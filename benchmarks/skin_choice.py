@@ -8,8 +8,8 @@ step loop's kernel timers split each window. Prints, per skin, the median ns per
 medians, the steps a list lasted and the pairs listed per particle. The simulations part by round-off at the first
 rebuild (the chunks are balanced by the pairs listed), so they compare in the mean, not state for state.
 
-The simulation built first tends to run faster in one process (by up to a tenth in these cases), so a comparison
-needs both build orders (``--skins 1.0,0.75`` and ``--skins 0.75,1.0``).
+The simulation built first can run faster in one process than those built after it, so a comparison needs both
+build orders (``--skins 1.0,0.75`` and ``--skins 0.75,1.0``).
 """
 
 from __future__ import annotations
@@ -49,8 +49,8 @@ def main(argv=None):
         ap.error(f"--rounds = {args.rounds}: it must be >= 1")
     settle, spin, window = SCHEDULES[args.case]
     if args.window is not None:
-        if not args.window > 0.0:
-            ap.error(f"--window = {args.window}: it must be > 0 s")
+        if not (args.window > 0.0 and np.isfinite(args.window)):
+            ap.error(f"--window = {args.window}: it must be a finite time > 0 s")
         window = args.window
     sims = {}
     for f in args.skins:

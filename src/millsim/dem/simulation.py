@@ -53,7 +53,7 @@ from millsim.dem.layout import (
     WALL_POOL_WIDTH,
 )
 from millsim.dem.materials import ContactModel, Materials
-from millsim.dem.neighbor import LEVEL_RATIO, bounding_box, build_pairs, map_pairs, skins_by_speed
+from millsim.dem.neighbor import bounding_box, build_pairs, map_pairs, particle_levels, skins_by_speed
 from millsim.dem.pool import IMMINENT_GAP_SKINS, IMMINENT_STEPS, PAIR_POOL_MIN_FREE, WALL_POOL_MIN_FREE, \
     empty_pool, imminent_pair_contacts, imminent_wall_contacts, relayout
 from millsim.dem.registry import NORMAL_LAWS, TimeStepInputs, wall_type_of
@@ -73,18 +73,17 @@ SKIN_SPREAD = 1.0  # ... and of one spread wider
 
 def default_skin(radius, expected_radii=()):
     """The neighbour-list skin when none is asked for (m): SKIN_ONE_SIZE r_min where every body, present or
-    expected (fragments), is within a factor 2 of the smallest in size, otherwise SKIN_SPREAD r_min.
+    expected (fragments), falls in one level of the search's grids (within a factor 2 in size,
+    :func:`millsim.dem.neighbor.particle_levels`), otherwise SKIN_SPREAD r_min.
 
     Chosen by measurement (VALIDATION.md, 2026-12-25): a charge of one size lists some six pairs per contact within
-    one radius, so a thinner shell saves more in the pair loop than its rebuilds cost (cases S and M, 0.7-0.8 r
-    fastest); a wide distribution's list is mostly its contacts, and its rebuilds cost more (case SAG, r_min fastest).
+    one radius, so a thinner shell saves more in the pair loop than its rebuilds cost (cases S and M: 0.75 r_min
+    2-5 % faster than r_min); a wide distribution's list is mostly its contacts, and its rebuilds cost more (case
+    SAG: r_min faster than 0.75 or 1.4 r_min).
     """
     r = np.asarray(radius, float)
-    r_min = float(r.min())
-    r_max = max([float(r.max())] + [float(x) for x in expected_radii])
-    r_low = min([r_min] + [float(x) for x in expected_radii])
-    one_size = r_max < LEVEL_RATIO * r_low
-    return (SKIN_ONE_SIZE if one_size else SKIN_SPREAD) * r_min
+    _, level_rmax = particle_levels(np.concatenate([r, np.asarray(expected_radii, float)]))
+    return (SKIN_ONE_SIZE if level_rmax.size == 1 else SKIN_SPREAD) * float(r.min())
 
 
 class SimulationUnstable(RuntimeError):
