@@ -182,3 +182,18 @@ def test_the_state_s_forces_held_in_the_first_force_buffer_are_the_whole_sum_and
               if isinstance(a, np.ndarray)]
     separate = whole.state.nbytes() + sum(a.nbytes for a in arrays)
     assert separate - whole.memory_bytes() == 48 * 216  # the state's forces counted once
+
+
+def test_a_simulation_restored_from_a_pickle_counts_the_state_s_forces_once_and_goes_on_bit_for_bit():
+    import pickle
+
+    whole = _settling_bed()
+    whole.run(0.01)
+    # protocol 5, as the checkpoints write: the buffers come back as views of arrays of their own
+    restored = pickle.loads(pickle.dumps(whole, protocol=pickle.HIGHEST_PROTOCOL))
+    whole.run(0.01)
+    restored.run(0.01)
+    for name in ("position", "velocity", "angular_velocity", "force", "torque"):
+        assert np.array_equal(getattr(whole.state, name), getattr(restored.state, name)), name
+    assert restored.state.force.ctypes.data == restored._buffers.force[0].ctypes.data
+    assert restored.memory_bytes() == whole.memory_bytes()

@@ -869,8 +869,13 @@ class Simulation:
         return self.state.nbytes() + sum(a.nbytes for a in arrays) - shared
 
     def _forces_shared(self):
+        """Whether the state's force and torque are the first chunk's buffer rows, by address: a pickled simulation
+        comes back with its buffers as views of arrays of their own, so ``base`` would not say."""
         st, buf = self.state, self._buffers
-        return buf is not None and st.force.base is buf.force and st.torque.base is buf.torque
+        if buf is None or buf.force.shape[0] == 0 or buf.force.shape[1:] != st.force.shape:
+            return False
+        return (st.force.ctypes.data == buf.force[0].ctypes.data and st.torque.ctypes.data == buf.torque[0].ctypes.data
+                and st.force.strides == buf.force[0].strides and st.torque.strides == buf.torque[0].strides)
 
     def _share_force_buffer(self):
         """Make the state's force and torque the first chunk's buffer (a view of it), their values kept.
