@@ -11,7 +11,12 @@
 Schedule: settle 0.3 s at rest, spin up 2.0 s, then a timed window of 1.0 s in which the power is
 measured (-T_z omega / L, W per metre of slice); ``--profile T`` adds T s with per-kernel timers (their
 cost, about 1 microsecond per kernel call, stays out of the timed window). The last line printed is one
-JSON object: speed, power, memory, the rebuilds of the timed window and their causes.
+JSON object: speed, power, memory, the rebuilds of the timed window and their causes. With ``--rounds N`` the
+window is timed N times from one spun-up state (each from a copy, so each does the same work), and beside
+``--liggghts-same-schedule`` LIGGGHTS' window N times from its restart, the two taking turns: on a machine whose
+speed swings between minutes, the ratio of the medians compares the codes rather than the moments they ran in
+(each round is printed to stderr as it ends):
+    python benchmarks/drum_slice.py --case S --spin 0.5 --measure 0.2 --liggghts-same-schedule --rounds 7
 Case SAG runs at E = 1e9 Pa (at the 1e8 Pa of S and M its 8 mm rocks sink into the 100 mm balls
 beyond their radius); a short schedule suffices for its cost per particle-step:
     python benchmarks/drum_slice.py --case SAG --settle 0.3 --spin 0.2 --measure 0.1
@@ -23,6 +28,7 @@ import argparse
 import json
 import math
 import os
+import pickle
 import re
 import resource
 import shutil
@@ -132,7 +138,8 @@ def peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0, profile=0.0):
+def prepare_millsim(case, scale=1, settle=0.3, spin=2.0):
+    """The case built, settled and spun up: (simulation, liner speed rad/s, slice length m, set-up s)."""
     t_build = time.perf_counter()
     sim, omega, length = build(case, scale)
     sim.events.keep = False  # count and sum the events, keep none: memory is the engine's own
@@ -141,6 +148,11 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0, profile=0.0):
     sim.run(settle)
     sim.set_wall_angular_speed(0, omega)  # spin up the liner
     sim.run(spin)
+    return sim, omega, length, build_s
+
+
+def measure_millsim(sim, case, omega, length, measure=1.0, profile=0.0, setup_s=0.0):
+    """The timed window of ``measure`` s on ``sim`` as it stands: speed, power, memory, rebuilds (a dict)."""
     n0, imp0, steps0, rebuilds0 = len(sim.events), sim.wall_angular_impulse[0, 2], sim.step, sim.n_rebuilds
     causes0 = dict(sim.rebuilds_by_cause)
     t0 = time.perf_counter()
@@ -151,14 +163,20 @@ def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0, profile=0.0):
     causes = {k: v - causes0[k] for k, v in sim.rebuilds_by_cause.items()}
     torque = (sim.wall_angular_impulse[0, 2] - imp0) / (steps * sim.time_step)
     n = len(sim.state)
-    return dict(code="millsim", case=case, **OPTIONS, n_particles=n, steps=steps, time_step_s=sim.time_step, wall_s=wall,
-                particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
+    return dict(code="millsim", case=case, **OPTIONS, n_particles=n, steps=steps, time_step_s=sim.time_step,
+                wall_s=wall, particle_steps_per_s=n * steps / wall, peak_rss_mb=peak_rss_mb(),
                 bytes_per_particle=sim.memory_bytes() / n, power_w_per_m=-torque * omega / length,
                 threads=sim.n_threads, rebuilds_in_window=rebuilds, steps_per_rebuild=steps / max(rebuilds, 1),
                 rebuilds_by_cause_in_window=causes, rebuilds_in_run=sim.n_rebuilds, events_in_window=len(sim.events) - n0,
                 wall_contacts_dropped=sim.wall_contact_overflow, pair_contacts_dropped=sim.pair_contacts_dropped, event_full_scans=sim.event_full_scans,
                 wall_contacts_lost=sim.wall_contacts_lost, skin_m=sim.skin, max_overlap_fraction=sim.max_overlap(),
-                setup_s=build_s, kernel_profile=profile_window(sim, profile) if profile > 0 else None)
+                setup_s=setup_s, kernel_profile=profile_window(sim, profile) if profile > 0 else None)
+
+
+def run_millsim(case, scale=1, settle=0.3, spin=2.0, measure=1.0, profile=0.0):
+    """Build, settle, spin up and time one window (:func:`prepare_millsim`, :func:`measure_millsim`)."""
+    sim, omega, length, setup_s = prepare_millsim(case, scale, settle, spin)
+    return measure_millsim(sim, case, omega, length, measure, profile, setup_s)
 
 
 def profile_window(sim, duration):
@@ -209,12 +227,11 @@ def run_liggghts(case):
     return out
 
 
-def run_liggghts_schedule(case, settle, spin, measure):
-    """LIGGGHTS 3.8 on this run's own schedule, 2 ranks split along z: the shared deck (in.drum, gen.py) with
-    its settle and spin-up steps set from ``settle`` and ``spin``, then a timed window of ``measure`` s.
+def prepare_liggghts_schedule(case, settle, spin, measure):
+    """LIGGGHTS 3.8's settling and spin-up on this run's own schedule (the shared deck's stage ``spin``, 2 ranks split
+    along z), its restart written: (the runs folder, the steps of a ``measure`` s window), or a dict with an error.
 
-    A quick side-by-side on a short schedule (run.sh's full one takes about an hour for case M); the
-    timing is LIGGGHTS' own "Loop time" of the window, as run.sh's.
+    A quick side-by-side on a short schedule (run.sh's full one takes about an hour for case M).
     """
     runs = Path(os.environ.get("LIGGGHTS_RUNS", "/tmp/liggghts-drum-slice")) / f"schedule_{case}"
     runs.mkdir(parents=True, exist_ok=True)
@@ -230,24 +247,91 @@ def run_liggghts_schedule(case, settle, spin, measure):
     n_meas = int(round(measure / dt))
     if n_meas < 1:
         return dict(error=f"--measure {measure!r} is shorter than one LIGGGHTS step ({dt:.3g} s): not run")
-    mpi = ["mpirun", "--allow-run-as-root", "--bind-to", "core", "-np", "2", "liggghts", "-in", "in.drum"]
-    out = {}
-    for stage in ("spin", "meas"):
-        tag = f"schedule_{stage}"
-        cmd = mpi + ["-log", f"log_{tag}.txt", "-var", "case", case, "-var", "model", "hertz", "-var", "stage", stage,
-                     "-var", "px", "1", "-var", "py", "1", "-var", "pz", "2", "-var", "rf", "epsd2", "-var", "tag", tag,
-                     "-var", "nmeasrun", str(n_meas)]
-        with open(runs / f"screen_{tag}.txt", "w") as screen:  # "-screen none" crashes LIGGGHTS' STL reader
-            done = subprocess.run(cmd, cwd=runs, stdout=screen, stderr=subprocess.STDOUT)
-        if done.returncode != 0:  # millsim's result is still printed, with this in its place
-            return dict(error=f"LIGGGHTS stage {stage} exited with {done.returncode}: see {screen.name}")
+    error = _liggghts_stage(runs, case, "spin", "schedule_spin", n_meas)
+    return dict(error=error) if error else (runs, n_meas)
+
+
+def liggghts_window(runs, case, n_meas, tag="schedule_meas"):
+    """One timed window of LIGGGHTS from the restart of :func:`prepare_liggghts_schedule` (stage ``meas``): its own
+    "Loop time", as run.sh's; a dict with an error if it failed."""
+    error = _liggghts_stage(runs, case, "meas", tag, n_meas)
+    if error:
+        return dict(error=error)
     loops = re.findall(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms",
-                       (runs / "log_schedule_meas.txt").read_text())
+                       (runs / f"log_{tag}.txt").read_text())
     wall, _, steps, atoms = loops[-1]
-    out["liggghts_2rank_112"] = dict(steps=int(steps), wall_s=float(wall), n_particles=int(atoms),
-                                     particle_steps_per_s=int(atoms) * int(steps) / float(wall),
-                                     schedule_s=dict(settle=settle, spin=spin, measure=measure))
-    return out
+    return dict(steps=int(steps), wall_s=float(wall), n_particles=int(atoms),
+                particle_steps_per_s=int(atoms) * int(steps) / float(wall))
+
+
+def _liggghts_stage(runs, case, stage, tag, n_meas):
+    """Run one stage of the deck on 2 ranks along z; None, or what went wrong."""
+    mpi = ["mpirun", "--allow-run-as-root", "--bind-to", "core", "-np", "2", "liggghts", "-in", "in.drum"]
+    cmd = mpi + ["-log", f"log_{tag}.txt", "-var", "case", case, "-var", "model", "hertz", "-var", "stage", stage,
+                 "-var", "px", "1", "-var", "py", "1", "-var", "pz", "2", "-var", "rf", "epsd2", "-var", "tag", tag,
+                 "-var", "nmeasrun", str(n_meas)]
+    with open(runs / f"screen_{tag}.txt", "w") as screen:  # "-screen none" crashes LIGGGHTS' STL reader
+        done = subprocess.run(cmd, cwd=runs, stdout=screen, stderr=subprocess.STDOUT)
+    if done.returncode != 0:  # millsim's result is still printed, with this in its place
+        return f"LIGGGHTS stage {stage} exited with {done.returncode}: see {screen.name}"
+    return None
+
+
+def run_liggghts_schedule(case, settle, spin, measure):
+    """LIGGGHTS 3.8 on this run's own schedule: the spin-up, then one timed window (2 ranks along z)."""
+    prepared = prepare_liggghts_schedule(case, settle, spin, measure)
+    if isinstance(prepared, dict):
+        return prepared
+    window = liggghts_window(prepared[0], case, prepared[1])
+    if "error" in window:
+        return window
+    return {"liggghts_2rank_112": dict(window, schedule_s=dict(settle=settle, spin=spin, measure=measure))}
+
+
+def run_rounds(case, scale, settle, spin, measure, rounds, profile=0.0, liggghts=False):
+    """``rounds`` timed windows of millsim from one spun-up state (each from a copy of it, so each does the same
+    work), and with ``liggghts`` as many of LIGGGHTS from its restart, taking turns (millsim first in even rounds):
+    the machine's swings then fall on both codes alike. Returns the last millsim window's result with ``rounds``
+    (each round's speeds) and ``summary`` (the medians, the ratio of the medians and the median of the rounds'
+    ratios)."""
+    sim, omega, length, setup_s = prepare_millsim(case, scale, settle, spin)
+    state = pickle.dumps(sim, protocol=pickle.HIGHEST_PROTOCOL)
+    del sim
+    prepared = prepare_liggghts_schedule(case, settle, spin, measure) if liggghts else None
+    if isinstance(prepared, dict):
+        liggghts, peer_error = False, prepared["error"]
+    else:
+        peer_error = None
+    table, result = [], None
+    for k in range(rounds):
+        row = dict(round=k, first="millsim" if k % 2 == 0 or not liggghts else "liggghts")
+        for code in ("millsim", "liggghts") if row["first"] == "millsim" else ("liggghts", "millsim"):
+            if code == "millsim":
+                result = measure_millsim(pickle.loads(state), case, omega, length, measure, setup_s=setup_s)
+                row["millsim"] = result["particle_steps_per_s"]
+                row["millsim_power_w_per_m"] = result["power_w_per_m"]
+            elif liggghts:
+                window = liggghts_window(prepared[0], case, prepared[1], tag=f"schedule_meas_{k}")
+                if "error" in window:
+                    liggghts, peer_error = False, window["error"]
+                    continue
+                row["liggghts"] = window["particle_steps_per_s"]
+        if "liggghts" in row:
+            row["ratio"] = row["millsim"] / row["liggghts"]
+        print(json.dumps(row), file=sys.stderr)
+        table.append(row)
+    if profile > 0:
+        result["kernel_profile"] = profile_window(pickle.loads(state), profile)
+    summary = dict(millsim_median=float(np.median([r["millsim"] for r in table])))
+    peer = [r["liggghts"] for r in table if "liggghts" in r]
+    ratios = [r["ratio"] for r in table if "ratio" in r]
+    if peer:
+        summary.update(liggghts_median=float(np.median(peer)),
+                       ratio_of_medians=summary["millsim_median"] / float(np.median(peer)),
+                       median_ratio=float(np.median(ratios)), ratio_range=[min(ratios), max(ratios)])
+    if peer_error:
+        summary["liggghts_error"] = peer_error
+    return dict(result, rounds=table, summary=summary, schedule_s=dict(settle=settle, spin=spin, measure=measure))
 
 
 def main(argv=None):
@@ -260,6 +344,9 @@ def main(argv=None):
     ap.add_argument("--liggghts", action="store_true", help="also run LIGGGHTS 3.8 on the same case")
     ap.add_argument("--liggghts-same-schedule", action="store_true",
                     help="also run LIGGGHTS 3.8 on this run's --settle/--spin/--measure, 2 ranks along z only")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="time this many windows from one spun-up state, taking turns with LIGGGHTS' with "
+                         "--liggghts-same-schedule, and print their medians and ratios")
     ap.add_argument("--profile", type=float, default=0.0,
                     help="after the timed window, this many s more with per-kernel timers (ns per particle-step)")
     ap.add_argument("--wall-rolling", choices=["absolute", "relative"], default=OPTIONS["wall_rolling"],
@@ -277,11 +364,23 @@ def main(argv=None):
         value = getattr(args, name)
         if not (math.isfinite(value) and value >= (0.0 if name in ("settle", "profile") else 1e-9)):
             ap.error(f"--{name} {value!r} is invalid: it must be {'>= 0' if name in ('settle', 'profile') else '> 0'} s")
+    if args.rounds < 1:
+        ap.error(f"--rounds {args.rounds} is invalid: it must be >= 1")
+    if args.rounds > 1 and args.liggghts:
+        ap.error("--rounds takes turns with LIGGGHTS on this run's schedule: use --liggghts-same-schedule, "
+                 "not --liggghts")
     if (args.liggghts or args.liggghts_same_schedule) and liggghts_missing():
         # checked before millsim's minutes, not after them
         ap.error(f"LIGGGHTS runs need {', '.join(liggghts_missing())} (apt-get install -y liggghts)")
     OPTIONS.update(wall_rolling=args.wall_rolling, tangential_cap=args.tangential_cap, z_jitter=args.z_jitter,
                    skin_by_speed=not args.one_skin)
+    peer_deck = args.case != "SAG" and args.scale == 1
+    if args.rounds > 1:
+        if args.liggghts_same_schedule and not peer_deck:
+            print("LIGGGHTS decks exist for cases S and M at scale 1 only", file=sys.stderr)
+        print(json.dumps(run_rounds(args.case, args.scale, args.settle, args.spin, args.measure, args.rounds,
+                                    args.profile, args.liggghts_same_schedule and peer_deck)))
+        return
     result = run_millsim(args.case, args.scale, settle=args.settle, spin=args.spin, measure=args.measure,
                          profile=args.profile)
     if args.liggghts:
