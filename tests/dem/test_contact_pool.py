@@ -39,23 +39,48 @@ def _chain(in_use, free_pairs, gap, speed):
     return pos, vel, np.full(n, R), start, pj, src, np.array([0, n], np.int64)
 
 
-def test_contacts_that_start_beyond_the_pool_are_reported_and_get_rows_at_the_next_rebuild():
-    # 2025 pairs of spheres at rest a hundredth of the skin apart get no rows beyond the minimum at the first
-    # rebuild; then set moving towards each other (not at a rebuild), all start in one step
+def _head_on_pairs():
+    """2025 pairs of spheres at rest a hundredth of the skin apart, which get no rows beyond the minimum at the first
+    rebuild; then set moving head-on towards each other along x (not at a rebuild), all touch in the second step."""
     sim = make_sim(steel(e=0.5, mu=0.3, youngs=1e8), "hertz")
-    gap = 0.01 * R  # the skin is the smallest radius
+    gap = 0.01 * R  # the skin is 0.75 R
     x, y = np.meshgrid(np.arange(45) * 6 * R, np.arange(45) * 3 * R, indexing="ij")
     left = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
     right = left + (2 * R + gap, 0.0, 0.0)
     ids = sim.add_particles(np.vstack([left, right]), R, "steel")
     sim.run(steps=1)
-    speed = 0.75 * gap / sim.time_step  # each pair closes 1.5 gaps a step: all touch in the second step
+    speed = 0.75 * gap / sim.time_step  # each pair closes 1.5 gaps a step
     sim.state.velocity[:, 0] = np.where(np.isin(sim.state.particle_id, ids[:2025]), speed, -speed)  # rows sorted
-    with pytest.warns(RuntimeWarning, match="skipped for a step"):
+    return sim
+
+
+def test_contacts_that_start_beyond_the_pool_are_reported_and_get_rows_at_the_next_rebuild():
+    sim = _head_on_pairs()
+    with pytest.warns(RuntimeWarning, match="computed for that step from a spare row"):
         sim.run(steps=2)
     assert 0 < sim.pair_contacts_dropped < 2025 and sim.rebuilds_by_cause["pair_pool"] >= 1
+    assert sim.n_contacts() == 2025  # every pair has a row after the rebuild
     sim.run(steps=1)
     assert sim.n_contacts() == 2025
+
+
+def test_contacts_beyond_the_pool_push_on_time_as_with_room_for_all(monkeypatch):
+    # head-on Hertz contacts without tangential motion: the force of a step depends on the overlap and its rate
+    # alone, so the contacts computed from the spare row at their first step give the velocities of a pool with
+    # room for all, to the last bit, and the collisions end as they do there
+    import millsim.dem.simulation as simulation
+
+    short = _head_on_pairs()
+    with pytest.warns(RuntimeWarning):
+        short.run(steps=40)
+    monkeypatch.setattr(simulation, "PAIR_POOL_MIN_FREE", 4096)
+    roomy = _head_on_pairs()
+    roomy.run(steps=40)
+    assert short.pair_contacts_dropped > 1000 and roomy.pair_contacts_dropped == 0
+    a, b = np.argsort(short.state.particle_id), np.argsort(roomy.state.particle_id)
+    for name in ("position", "velocity"):
+        assert np.array_equal(getattr(short.state, name)[a], getattr(roomy.state, name)[b]), name
+    assert np.all(short.state.velocity[a][:2025, 0] < 0)  # the left spheres rebounded
 
 
 def _free_rows_beyond_headroom(in_use, imminent, min_free):

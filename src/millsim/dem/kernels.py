@@ -68,8 +68,9 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
     ``particles``, ``pairs``, ``contact``, ``box``: the structures of millsim.dem.structures; ``law``: the
     LawChoice compiled for (millsim.dem.law_choice). A pair's history is row ``pairs.row[p]`` of the pool
     (millsim.dem.pool), taken from the chunk's own segment when the pair first touches. A contact that finds its
-    segment exhausted is counted in ``dropped`` and skipped (the step loop rebuilds, with fresh headroom, long
-    before that can happen).
+    segment exhausted is counted in ``dropped`` and computed from the segment's spare row as at a first touch, its
+    history not kept: its force is this step's, its history (tangential and rolling springs, energies) starts at
+    the next step, after the rebuild the exhausted segment asks for.
     """
     # the chunk's work is a function of its own, called from a small parallel loop (as the walls'): compiled inside
     # the parfor it takes Numba longer to compile, and it is compiled again for each choice of laws
@@ -123,13 +124,18 @@ def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, 
                         ended_rows[c, n_ended, 1] = p
                     n_ended += 1
                 continue
+            spare = False
             if row < 0:
                 row = pool_take(pool_free, pool_lo, pool_n_free, c)
                 if row < 0:
+                    # the segment is exhausted: this step's force from its spare row, as at a first touch; the
+                    # pair gets a row of its own at the rebuild that the exhausted segment asks for
                     n_dropped += 1
-                    continue
+                    row = pool_lo[c + 1] - 1
+                    spare = True
+                else:
+                    pair_row[p] = row
                 touch[row] = TOUCH_NONE
-                pair_row[p] = row
             d = math.sqrt(rsq)
             nx, ny, nz = dx / d, dy / d, dz / d
             delta = rsum - d
@@ -146,7 +152,7 @@ def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, 
                 hist, row, touch[row], delta, nx, ny, nz, vrx, vry, vrz, wrx, wry, wrz, m_eff, r_eff, i_roll,
                 y_eff_tab[mi, mj], g_eff_tab[mi, mj], gamma_tab[mi, mj], rest_tab[mi, mj], mu_tab[mi, mj],
                 mur_tab[mi, mj], kn_tab[mi, mj], law, model, dt, time)
-            touch[row] = t_new
+            touch[row] = TOUCH_NONE if spare else t_new
             fx = f_n * nx + ftx
             fy = f_n * ny + fty
             fz = f_n * nz + ftz

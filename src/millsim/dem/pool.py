@@ -6,7 +6,9 @@ and the history (N_HIST floats) is paid only by the contacts that exist. The poo
 segment per chunk of the parallel force loop; a chunk takes rows from its own segment's free
 stack, so no two threads ever take the same row. The segments are laid out anew, compacted and
 with fresh headroom, at every neighbour rebuild (:func:`relayout`); a segment running low asks for
-an early rebuild.
+an early rebuild. Each segment's last row is a spare, never on its stack: a contact that starts when the
+segment is exhausted (more contacts starting in one step than it has free rows) is computed from it for
+that step, as at a first touch, so that its force does not start late.
 
 Arrays of a pool: ``rows`` (capacity x width floats), ``touch`` (int8 contact state per row),
 ``free`` (int32 stack of free rows: segment c's stack occupies ``free[lo[c]:lo[c+1]]``, its top
@@ -67,7 +69,8 @@ def relayout(src_row, flip, q_bounds, old_rows, old_touch, antisymmetric_cols, i
 
     ``src_row[q]`` is the old row of owner q (-1: none); ``flip[q]`` negates the antisymmetric
     columns (a pair whose owner swapped i and j). Segment c gets, beyond its rows in use, the larger of
-    its headroom (:func:`segment_headroom`) and ``imminent[c]`` + ``min_free``, ``imminent[c]`` being the
+    its headroom (:func:`segment_headroom`) and ``imminent[c]`` + ``min_free``, and a spare row at its end (the
+    module's docstring), ``imminent[c]`` being the
     contacts that may start at once (a bed placed touching starts all of them in one step; in a moving
     charge about as many end as start, and the headroom, which serves the contacts starting over the
     list's life, covers them: the larger of the two, not their sum).
@@ -83,7 +86,7 @@ def relayout(src_row, flip, q_bounds, old_rows, old_touch, antisymmetric_cols, i
         used[c] = k
     lo = np.zeros(n_chunks + 1, np.int64)
     for c in range(n_chunks):
-        lo[c + 1] = lo[c] + used[c] + max(segment_headroom(used[c], min_free), imminent[c] + min_free)
+        lo[c + 1] = lo[c] + used[c] + max(segment_headroom(used[c], min_free), imminent[c] + min_free) + 1
     width = old_rows.shape[1]
     rows = np.zeros((lo[n_chunks], width))
     touch = np.zeros(lo[n_chunks], np.int8)
@@ -104,9 +107,9 @@ def relayout(src_row, flip, q_bounds, old_rows, old_touch, antisymmetric_cols, i
             touch[r] = old_touch[s]
             row_of_q[q] = r
             r += 1
-        # the stack's top is the lowest free row, so rows are handed out in order
+        # the stack's top is the lowest free row, so rows are handed out in order; the last row is the spare
         nf = 0
-        for rr in range(lo[c + 1] - 1, r - 1, -1):
+        for rr in range(lo[c + 1] - 2, r - 1, -1):
             free[lo[c] + nf] = rr
             nf += 1
         n_free[c] = nf

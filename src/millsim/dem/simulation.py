@@ -171,7 +171,7 @@ class Simulation:
         self.step = 0
         self.n_rebuilds = 0
         self.wall_contact_overflow = 0  # wall contacts skipped: no free slot (raise wall_slots) or pool row
-        self.pair_contacts_dropped = 0  # pair contacts skipped for want of a pool row (should stay 0)
+        self.pair_contacts_dropped = 0  # pair contacts that found no pool row: a step on the spare row (should stay 0)
         self.event_full_scans = 0  # steps whose ended contacts overflowed their lists (a slow serial scan)
         self.wall_contacts_lost = 0  # open wall contacts whose particle left the near-wall list (must stay 0)
         # why the neighbour list was rebuilt: a particle moved half the skin, a mesh turned half the skin at its
@@ -761,13 +761,18 @@ class Simulation:
         dropped_walls, dropped_pairs = int(counters[C_WALL_CONTACTS_DROPPED]), int(counters[C_PAIR_CONTACTS_DROPPED])
         self.wall_contact_overflow += dropped_walls
         self.pair_contacts_dropped += dropped_pairs
-        if dropped_pairs or dropped_walls:
-            warnings.warn(f"by t = {self.time:.6g} s {dropped_pairs} pair and {dropped_walls} wall contacts found no "
-                          f"free history row or wall slot and were skipped for a step: more contacts started at once "
-                          f"than the pools held (a row is made for them at the next step's rebuild), or a particle "
-                          f"touched more walls or triangles than wall_slots = {self.wall_slots}. Their forces started "
-                          f"late; pair_contacts_dropped and wall_contact_overflow count them", RuntimeWarning,
-                          stacklevel=3)
+        if dropped_pairs:
+            warnings.warn(f"by t = {self.time:.6g} s {dropped_pairs} pair contacts found no free history row: more "
+                          f"started in one step than the pool held. Their forces were computed for that step from a "
+                          f"spare row, their histories (tangential and rolling springs, energies) started one step "
+                          f"late, at the rebuild that made rows for them; pair_contacts_dropped counts them",
+                          RuntimeWarning, stacklevel=3)
+        if dropped_walls:
+            warnings.warn(f"by t = {self.time:.6g} s {dropped_walls} wall contacts found no free history row or wall "
+                          f"slot and were skipped for a step: more started at once than the pool held (a row is made "
+                          f"for them at the next step's rebuild), or a particle touched more walls or triangles than "
+                          f"wall_slots = {self.wall_slots}. Their forces started late; wall_contact_overflow counts "
+                          f"them", RuntimeWarning, stacklevel=3)
         self.event_full_scans += int(counters[C_EVENT_FULL_SCANS])
         for name, c in (("displacement", C_REBUILD_DISPLACEMENT), ("wall_motion", C_REBUILD_WALL_MOTION),
                         ("pair_pool", C_REBUILD_PAIR_POOL), ("wall_pool", C_REBUILD_WALL_POOL)):
