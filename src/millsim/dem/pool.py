@@ -6,9 +6,10 @@ and the history (N_HIST floats) is paid only by the contacts that exist. The poo
 segment per chunk of the parallel force loop; a chunk takes rows from its own segment's free
 stack, so no two threads ever take the same row. The segments are laid out anew, compacted and
 with fresh headroom, at every neighbour rebuild (:func:`relayout`); a segment running low asks for
-an early rebuild. Each segment's last row is a spare, never on its stack: a contact that starts when the
-segment is exhausted (more contacts starting in one step than it has free rows) is computed from it for
-that step, as at a first touch, so that its force does not start late.
+an early rebuild. Each segment's last row is a spare, never on its stack: the pair kernel computes from it,
+for that step and as at a first touch, a contact that starts when its segment is exhausted (more contacts
+starting in one step than it had free rows), so that its force does not start late. The wall pools carry one
+too and do not use it: their rebuild gives a row to every near particle without a wall contact.
 
 Arrays of a pool: ``rows`` (capacity x width floats), ``touch`` (int8 contact state per row),
 ``free`` (int32 stack of free rows: segment c's stack occupies ``free[lo[c]:lo[c+1]]``, its top
