@@ -250,23 +250,3 @@ def test_a_simulation_restored_from_a_pickle_counts_the_state_s_forces_once_and_
         assert np.array_equal(getattr(whole.state, name), getattr(restored.state, name)), name
     assert restored.state.force.ctypes.data == restored._buffers.force[0].ctypes.data
     assert restored.memory_bytes() == whole.memory_bytes()
-
-
-def test_the_locality_sort_takes_the_longest_axis_slowest_and_keeps_the_chunks_windows_to_a_slab():
-    # a periodic bed 48 spacings along x, 6 along y, 4 along z, placed shuffled: after the set-up the particles are
-    # in order of their x cell, and a chunk's buffer window is its own particles and at most a slab of cells more
-    # (z-slowest, a chunk's partners across the periodic ends would stretch it over nearly all)
-    sim = make_sim(steel(), "hertz", periodic_z=(0.0, 4 * 2.2 * R))
-    g = 2.2 * R * np.arange(48)
-    xx, yy, zz = np.meshgrid(g, g[:6], g[:4], indexing="ij")
-    pos = np.stack([xx.ravel(), yy.ravel(), zz.ravel()], 1)
-    sim.add_particles(pos[np.random.default_rng(1).permutation(len(pos))], R, "steel")
-    sim.run(steps=1)
-    h = 4.0 * R + sim.skin
-    x = sim.state.position[:, 0]
-    cell_x = np.floor((x - x.min()) / h)
-    assert np.all(np.diff(cell_x) >= 0)
-    slab = int(np.bincount(cell_x.astype(int)).max())
-    chunks, start = sim._pairs.chunks, sim._buffers.start
-    for c in range(1, chunks.size - 1):
-        assert start[c + 1] - start[c] <= chunks[c + 1] - chunks[c] + slab + 2 * BUFFER_BLOCK

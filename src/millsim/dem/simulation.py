@@ -673,7 +673,8 @@ class Simulation:
         h = 4.0 * float(np.median(st.radius)) + self.skin
         cell = np.floor((st.position - bounding_box(st.position)[0]) / h).astype(np.int64)
         dims = cell.max(axis=0) + 1
-        slow = 2 - int(np.argmax(dims[::-1]))  # a tie goes to z, then y
+        slow = int(np.argmax(dims[::-1]))  # ties to z, then y
+        slow = 2 - slow
         mid, fast = [a for a in (2, 1, 0) if a != slow]
         key = (cell[:, slow] * dims[mid] + cell[:, mid]) * dims[fast] + cell[:, fast]
         order = np.argsort(key, kind="stable")
