@@ -662,10 +662,7 @@ class Simulation:
         return expected
 
     def _sort_for_locality(self):
-        """Reorder particles along a coarse cell grid so that neighbours sit close in memory: by cell, the axis with
-        the most cells slowest, then the others in the order z, y, x. Along the longest axis a pair chunk's
-        partners reach one slab of cells beyond its own (its force buffer's window, ``kernels.buffer_windows``),
-        the smallest share of the particles a slab can be."""
+        """Reorder particles along a coarse cell grid so that neighbours sit close in memory."""
         st = self.state
         n = len(st)
         if n < 2:
@@ -673,10 +670,7 @@ class Simulation:
         h = 4.0 * float(np.median(st.radius)) + self.skin
         cell = np.floor((st.position - bounding_box(st.position)[0]) / h).astype(np.int64)
         dims = cell.max(axis=0) + 1
-        slow = int(np.argmax(dims[::-1]))  # ties to z, then y
-        slow = 2 - slow
-        mid, fast = [a for a in (2, 1, 0) if a != slow]
-        key = (cell[:, slow] * dims[mid] + cell[:, mid]) * dims[fast] + cell[:, fast]
+        key = (cell[:, 2] * dims[1] + cell[:, 1]) * dims[0] + cell[:, 0]
         order = np.argsort(key, kind="stable")
         if np.all(order == np.arange(n)):
             return
