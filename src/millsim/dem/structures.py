@@ -78,10 +78,6 @@ WallLoads = namedtuple("WallLoads", [
 ])
 
 StepBuffers = namedtuple("StepBuffers", [
-    # per-chunk force accumulators, left zero by the end of a step: chunk c's are rows start[c]:start[c + 1],
-    # row k for particle first[c] + k, a window over the particles its pairs touch (chunk 0: all, from row 0)
-    "force", "torque",  # (rows, 3)
-    "start",  # (chunks + 1,)
-    "first",  # (chunks,)
+    "force", "torque",  # (chunks, N, 3) per-chunk force accumulators, left zero by the end of a step
     "wall_force", "wall_torque",  # (wall chunks, W, 3) per-chunk wall reactions
 ])
