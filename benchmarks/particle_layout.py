@@ -88,11 +88,12 @@ def rows16_pair_kernel():
     chunk = rewritten_chunk_kernel(ROWS16)
 
     @njit(parallel=True)
-    def pair_forces_rows(rows, particles, pairs, contact, law, box, dt, time, force_buf, torque_buf, ended_count,
-                         ended_rows, dropped):
+    def pair_forces_rows(rows, particles, pairs, contact, law, box, dt, time, buffers, ended_count, ended_rows,
+                         dropped):
         for c in prange(pairs.chunks.size - 1):
+            lo, hi, first = kernels.buffer_window(buffers, c)
             ended_count[c], dropped[c] = chunk(np.int64(c), rows, particles, pairs, contact, law, box, dt, time,
-                                               force_buf[c], torque_buf[c], ended_rows)
+                                               buffers.force[lo:hi], buffers.torque[lo:hi], first, ended_rows)
     return pair_forces_rows
 
 
@@ -101,11 +102,12 @@ def rows4_8_pair_kernel():
     chunk = rewritten_chunk_kernel(ROWS4_8)
 
     @njit(parallel=True)
-    def pair_forces_rows(hot, rows, particles, pairs, contact, law, box, dt, time, force_buf, torque_buf, ended_count,
-                         ended_rows, dropped):
+    def pair_forces_rows(hot, rows, particles, pairs, contact, law, box, dt, time, buffers, ended_count, ended_rows,
+                         dropped):
         for c in prange(pairs.chunks.size - 1):
+            lo, hi, first = kernels.buffer_window(buffers, c)
             ended_count[c], dropped[c] = chunk(np.int64(c), hot, rows, particles, pairs, contact, law, box, dt, time,
-                                               force_buf[c], torque_buf[c], ended_rows)
+                                               buffers.force[lo:hi], buffers.torque[lo:hi], first, ended_rows)
     return pair_forces_rows
 
 
@@ -127,7 +129,8 @@ def main():
     particles = Particles(st.position, st.velocity, st.angular_velocity, st.force, st.torque, st.radius, st.mass,
                           st.inertia, st.material, st.fixed, st.particle_id)
     n_chunks = pairs.chunks.size - 1
-    fb, tb = sim._buffers.force, sim._buffers.torque
+    buffers = sim._buffers
+    fb, tb = buffers.force, buffers.torque
     ended = np.zeros(n_chunks, np.int64)
     ended_rows = np.zeros((n_chunks, ended_list_capacity(n, n_chunks), 2), np.int64)
     dropped = np.zeros(n_chunks, np.int64)
@@ -137,7 +140,7 @@ def main():
     hot = np.concatenate([st.position, st.radius[:, None]], axis=1)
     rows8 = np.concatenate([st.velocity, st.angular_velocity, st.mass[:, None], st.material[:, None]], axis=1)
     k16, k48 = rows16_pair_kernel(), rows4_8_pair_kernel()
-    tail = (pairs, model.contact, sim._law, model.box, sim.time_step, sim.time, fb, tb, ended, ended_rows, dropped)
+    tail = (pairs, model.contact, sim._law, model.box, sim.time_step, sim.time, buffers, ended, ended_rows, dropped)
     kernels_by_name = {
         "particle arrays": lambda: kernels.pair_forces(particles, *tail),
         "rows of 16": lambda: k16(rows16, particles, *tail),

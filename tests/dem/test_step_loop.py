@@ -3,10 +3,18 @@
 import numpy as np
 import pytest
 
-from millsim.dem.kernels import finish_step, first_half
+from millsim.dem.kernels import BUFFER_BLOCK, buffer_windows, finish_step, first_half
+from millsim.dem.structures import StepBuffers
 from tests.dem.conftest import make_sim, steel
 
 R = 0.005
+
+
+def whole_buffers(force_buf, torque_buf):
+    """StepBuffers whose chunks' windows all span every particle, from (chunks, N, 3) arrays (views of them)."""
+    nb, n, _ = force_buf.shape
+    return StepBuffers(force_buf.reshape(nb * n, 3), torque_buf.reshape(nb * n, 3), np.arange(nb + 1) * n,
+                       np.zeros(nb, np.int64), np.zeros((1, 1, 3)), np.zeros((1, 1, 3)))
 
 
 def arrays(n, rng):
@@ -42,8 +50,8 @@ def test_fused_end_of_step_is_the_sum_of_buffers_then_both_half_kicks_and_the_dr
     pos_ref = a["pos"] - rng.uniform(-1e-3, 1e-3, (n, 3))
     f_ref, t_ref, pos_ref_out, vel_ref, omega_ref, d2_ref = verlet_by_hand(a, gravity, dt, fixed, pos_ref, go_on)
     force, torque = np.zeros((n, 3)), np.zeros((n, 3))
-    d2 = finish_step(a["force_buf"], a["torque_buf"], force, torque, a["pos"], a["vel"], a["omega"], a["mass"],
-                     a["inertia"], gravity, dt, fixed, pos_ref, np.ones(1), go_on)
+    d2 = finish_step(whole_buffers(a["force_buf"], a["torque_buf"]), force, torque, a["pos"], a["vel"], a["omega"],
+                     a["mass"], a["inertia"], gravity, dt, fixed, pos_ref, np.ones(1), go_on)
     if go_on:  # within a block the forces live in registers; the state gets them at the block's end
         assert not force.any() and not torque.any()
     else:
@@ -56,6 +64,50 @@ def test_fused_end_of_step_is_the_sum_of_buffers_then_both_half_kicks_and_the_dr
     assert not a["force_buf"].any() and not a["torque_buf"].any()  # left zero for the next step
 
 
+@pytest.mark.parametrize("first", [400, 800])
+def test_a_chunk_s_buffer_window_adds_to_its_particles_only_and_is_left_zero(first):
+    # chunk 1 writes to the 300 particles from ``first`` on (mod N: from 800, 800..999 and 0..99): its 300 rows
+    # add to those, the rest of the sum is chunk 0's
+    rng = np.random.default_rng(5)
+    n = 1000
+    a = arrays(n, rng)
+    whole_f, whole_t = a["force_buf"].copy(), a["torque_buf"].copy()
+    window = (first + np.arange(300)) % n
+    outside = np.setdiff1d(np.arange(n), window)
+    whole_f[1, outside] = whole_t[1, outside] = 0.0
+    windowed = StepBuffers(np.concatenate([whole_f[0], whole_f[1, window]]),
+                           np.concatenate([whole_t[0], whole_t[1, window]]), np.array([0, n, n + 300]),
+                           np.array([0, first]), np.zeros((1, 1, 3)), np.zeros((1, 1, 3)))
+    force, torque = np.zeros((n, 3)), np.zeros((n, 3))
+    args = (a["pos"], a["vel"], a["omega"], a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_),
+            a["pos"].copy(), np.ones(1), False)
+    finish_step(windowed, force, torque, *args)
+    assert np.array_equal(force, whole_f.sum(axis=0)) and np.array_equal(torque, whole_t.sum(axis=0))
+    assert not windowed.force.any() and not windowed.torque.any()
+
+
+def test_a_chunk_s_buffer_window_is_the_shortest_run_of_blocks_around_the_ends_that_holds_what_it_writes():
+    b = BUFFER_BLOCK
+    n = 10 * b + 5  # the last block holds 5 particles
+    counts = np.zeros(n, np.int64)
+    # chunk 1 (particles 5b..8b-1) writes to its own and, from its pairs, to 3b + 1 and 8b + 2
+    counts[5 * b] = 2
+    pair_j = np.array([3 * b + 1, 8 * b + 2], np.int32)
+    start, first = buffer_windows(np.concatenate([[0], np.cumsum(counts)]), pair_j, np.array([0, 5 * b, 8 * b, n]))
+    # chunk 2, without pairs: its own particles, 2 blocks and the short one
+    assert first.tolist() == [0, 3 * b, 8 * b] and start.tolist() == [0, n, n + 6 * b, n + 6 * b + 2 * b + 5]
+    # a periodic image: chunk 2 (8b..n-1) writes to particles 1 and 2 b, across the ends
+    counts[:] = 0
+    counts[9 * b] = 2
+    pair_j = np.array([1, 2 * b], np.int32)
+    start, first = buffer_windows(np.concatenate([[0], np.cumsum(counts)]), pair_j, np.array([0, 5 * b, 8 * b, n]))
+    assert first.tolist() == [0, 5 * b, 8 * b]
+    assert start.tolist() == [0, n, n + 3 * b, n + 3 * b + (2 * b + 5) + 3 * b]  # chunk 2: 8b..n-1, then 0..3b-1
+    # one chunk: the state's rows alone
+    start, first = buffer_windows(np.concatenate([[0], np.cumsum(counts)]), pair_j, np.array([0, n]))
+    assert first.tolist() == [0] and start.tolist() == [0, n]
+
+
 def test_the_displacement_that_ends_a_block_is_weighted_by_each_particle_s_own_skin():
     # a particle with twice the skin moves twice as far before the list must be rebuilt: (skin / s_i)^2 = 1/4
     rng = np.random.default_rng(4)
@@ -66,8 +118,8 @@ def test_the_displacement_that_ends_a_block_is_weighted_by_each_particle_s_own_s
     pos_ref = a["pos"] - rng.uniform(-1e-3, 1e-3, (n, 3))
     weight = np.where(rng.random(n) < 0.1, 0.25, 1.0)
     *_, pos, _, _, _ = verlet_by_hand(a, gravity, dt, fixed, pos_ref, True)
-    d2 = finish_step(a["force_buf"], a["torque_buf"], np.zeros((n, 3)), np.zeros((n, 3)), a["pos"], a["vel"],
-                     a["omega"], a["mass"], a["inertia"], gravity, dt, fixed, pos_ref, weight, True)
+    d2 = finish_step(whole_buffers(a["force_buf"], a["torque_buf"]), np.zeros((n, 3)), np.zeros((n, 3)), a["pos"],
+                     a["vel"], a["omega"], a["mass"], a["inertia"], gravity, dt, fixed, pos_ref, weight, True)
     assert d2 == pytest.approx((((pos - pos_ref) ** 2).sum(axis=1) * weight).max(), rel=1e-12)
 
 
@@ -78,7 +130,8 @@ def test_a_nan_anywhere_is_the_largest_displacement():
     a["force_buf"][1, 321, 2] = np.nan
     args = (a["pos"], a["vel"], a["omega"], a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_),
             a["pos"].copy(), np.ones(1))
-    assert np.isnan(finish_step(a["force_buf"], a["torque_buf"], np.zeros((n, 3)), np.zeros((n, 3)), *args, True))
+    assert np.isnan(finish_step(whole_buffers(a["force_buf"], a["torque_buf"]), np.zeros((n, 3)), np.zeros((n, 3)),
+                                *args, True))
     # the NaN force is in the state now; the next block's first half finds it too
     assert np.isnan(first_half(a["pos"], a["vel"], a["omega"], a["force_buf"][1], a["torque_buf"][1],
                                a["mass"], a["inertia"], np.zeros(3), 1e-4, np.zeros(n, np.bool_), a["pos"].copy(),

@@ -2,7 +2,7 @@
 
 Forces are accumulated in one buffer per chunk of particles (``chunk_bounds``), then summed, so the
 parallel loops never write to the same element: the pair list is a half list and each pair is
-computed once.
+computed once. A chunk's buffer holds only the rows of the particles it writes to (a window, StepBuffers).
 
 The step kernels compile with ``error_model="numpy"``: a division by zero gives inf or NaN, which the
 step loop's NaN test turns into a stop with a message, instead of a check before every division that
@@ -62,10 +62,11 @@ INTEGRATION_PARTS = 64  # ranges of particles the integration splits into (each 
 
 
 @njit(cache=True, parallel=True)
-def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque_buf, ended_count, ended_rows, dropped):
+def pair_forces(particles, pairs, contact, law, box, dt, time, buffers, ended_count, ended_rows, dropped):
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
-    ``particles``, ``pairs``, ``contact``, ``box``: the structures of millsim.dem.structures; ``law``: the
+    ``particles``, ``pairs``, ``contact``, ``box``, ``buffers``: the structures of millsim.dem.structures (chunk c
+adds into its buffer's window, ``buffer_window``); ``law``: the
     LawChoice compiled for (millsim.dem.law_choice). A pair's history is row ``pairs.row[p]`` of the pool
     (millsim.dem.pool), taken from the chunk's own segment when the pair first touches. A contact that finds its
     segment exhausted is counted in ``dropped`` and computed from the segment's spare row as at a first touch, its
@@ -76,15 +77,79 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, force_buf, torque
     # the parfor it takes Numba longer to compile, and it is compiled again for each choice of laws
     for c in prange(pairs.chunks.size - 1):
         # the buffers are zero on entry: finish_step empties them as it sums
+        lo, hi, first = buffer_window(buffers, c)
         ended_count[c], dropped[c] = _pair_forces_of_chunk(np.int64(c), particles, pairs, contact, law, box, dt, time,
-                                                           force_buf[c], torque_buf[c], ended_rows)
+                                                           buffers.force[lo:hi], buffers.torque[lo:hi], first,
+                                                           ended_rows)
+
+
+@njit(cache=True, inline="always")
+def buffer_window(buffers, c):
+    """Chunk ``c``'s force buffer: rows ``lo:hi`` of ``buffers.force`` and ``.torque``, row k holding particle
+    (``first`` + k) mod N (chunk 0: all particles, from row 0)."""
+    return buffers.start[c], buffers.start[c + 1], buffers.first[c]
+
+
+@njit(cache=True, inline="always")
+def window_row(p, first, n):
+    """The row of particle ``p`` in a window from particle ``first``: (p - first) mod N, for 0 <= p, first < N."""
+    k = p - first
+    return k + n if k < 0 else k
+
+
+BUFFER_BLOCK = 64  # windows are found to whole blocks of this many particles
+
+
+@njit(cache=True)
+def buffer_windows(pair_start, pair_j, chunks):
+    """The force-buffer windows of the pair chunks (StepBuffers' ``start`` and ``first``): chunk 0 all N particles,
+    from row 0 (it holds the state's forces, and the walls'); chunk c >= 1 the shortest run of particles, around
+    the ends (mod N), that holds every particle it writes to, its own and its pairs' partners, to whole blocks of
+    BUFFER_BLOCK. Particles sorted along a cell grid and a half list make that some N / chunks rows, not N: its
+    own and the next cells' along the sort, and in a periodic box the first cells' too (the images of the last).
+    """
+    n = pair_start.size - 1
+    nb = chunks.size - 1
+    n_blocks = (n + BUFFER_BLOCK - 1) // BUFFER_BLOCK
+    first = np.zeros(nb, np.int64)
+    size = np.zeros(nb, np.int64)
+    size[0] = n
+    used = np.zeros(n_blocks, np.bool_)
+    for c in range(1, nb):
+        lo, hi = chunks[c], chunks[c + 1]
+        if hi == lo:
+            continue
+        used[:] = False
+        for i in range(lo, hi):
+            used[i // BUFFER_BLOCK] = True
+        for p in range(pair_start[lo], pair_start[hi]):
+            used[pair_j[p] // BUFFER_BLOCK] = True
+        # the longest run of unused blocks, around the ends: the window is the rest
+        gap, gap_end, run = 0, 0, 0
+        for t in range(2 * n_blocks):
+            if used[t % n_blocks]:
+                run = 0
+            else:
+                run += 1
+                if gap < run <= n_blocks - 1:
+                    gap, gap_end = run, t + 1
+        b0 = gap_end % n_blocks
+        span = n_blocks - gap
+        first[c] = b0 * BUFFER_BLOCK
+        size[c] = span * BUFFER_BLOCK
+        if b0 + span >= n_blocks:  # it holds the last block, which may be short
+            size[c] -= n_blocks * BUFFER_BLOCK - n
+    start = np.zeros(nb + 1, np.int64)
+    for c in range(nb):
+        start[c + 1] = start[c] + size[c]
+    return start, first
 
 
 # compiled without Numba's reference counting (it allocates nothing), as the walls' chunk work
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTACT_FASTMATH)
-def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, tb, ended_rows):
-    """The work of :func:`pair_forces` for the particles of chunk ``c``, into its buffers ``fb``, ``tb``; returns
-    (contacts ended, contacts dropped)."""
+def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, tb, first, ended_rows):
+    """The work of :func:`pair_forces` for the particles of chunk ``c``, into its buffers ``fb``, ``tb`` (row k:
+    particle (``first`` + k) mod N); returns (contacts ended, contacts dropped)."""
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     radius, mass, material = particles.radius, particles.mass, particles.material
     pair_start, pair_j, pair_row, hist, touch = pairs.start, pairs.j, pairs.row, pairs.hist, pairs.touch
@@ -94,11 +159,13 @@ def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, 
         contact.normal_stiffness
     model = contact.params
     periodic_z, lz = box.periodic_z, box.lz
+    n = pos.shape[0]
     n_ended = 0
     n_dropped = 0
     for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
         ri = radius[i]
         mi = material[i]
+        bi = window_row(i, first, n)
         for p in range(pair_start[i], pair_start[i + 1]):
             j = pair_j[p]
             row = pair_row[p]
@@ -156,22 +223,23 @@ def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, 
             fx = f_n * nx + ftx
             fy = f_n * ny + fty
             fz = f_n * nz + ftz
-            fb[i, 0] += fx
-            fb[i, 1] += fy
-            fb[i, 2] += fz
-            fb[j, 0] -= fx
-            fb[j, 1] -= fy
-            fb[j, 2] -= fz
+            bj = window_row(j, first, n)
+            fb[bi, 0] += fx
+            fb[bi, 1] += fy
+            fb[bi, 2] += fz
+            fb[bj, 0] -= fx
+            fb[bj, 1] -= fy
+            fb[bj, 2] -= fz
             # n x Ft
             cx = ny * ftz - nz * fty
             cy = nz * ftx - nx * ftz
             cz = nx * fty - ny * ftx
-            tb[i, 0] += -arm_i * cx - mrx
-            tb[i, 1] += -arm_i * cy - mry
-            tb[i, 2] += -arm_i * cz - mrz
-            tb[j, 0] += -arm_j * cx + mrx
-            tb[j, 1] += -arm_j * cy + mry
-            tb[j, 2] += -arm_j * cz + mrz
+            tb[bi, 0] += -arm_i * cx - mrx
+            tb[bi, 1] += -arm_i * cy - mry
+            tb[bi, 2] += -arm_i * cz - mrz
+            tb[bj, 0] += -arm_j * cx + mrx
+            tb[bj, 1] += -arm_j * cy + mry
+            tb[bj, 2] += -arm_j * cz + mrz
     return n_ended, n_dropped
 
 
@@ -574,10 +642,11 @@ def first_half(pos, vel, omega, force, torque, mass, inertia, gravity, dt, fixed
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt, fixed, pos_ref,
-                ref_weight, go_on):
-    """The end of a step in one pass over the particles: F = sum of the per-chunk buffers (left zero for
-    the next step), the second half-kick, and, if ``go_on``, the first half of the next step
+def finish_step(buffers, force, torque, pos, vel, omega, mass, inertia, gravity, dt, fixed, pos_ref, ref_weight,
+                go_on):
+    """The end of a step in one pass over the particles: F = sum of the per-chunk buffers (each over its window,
+    :func:`buffer_window`; left zero for the next step), the second half-kick, and, if ``go_on``, the first half
+    of the next step
     (the same half-kick again, then the drift); otherwise F and T are stored in ``force``/``torque``
     (which may be buffer 0: Simulation shares it with the state, 48 B per particle less memory).
 
@@ -586,7 +655,8 @@ def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, ine
     displacement since pos_ref, weighted as in :func:`first_half` (0 when not ``go_on``; NaN if any).
     """
     n = force.shape[0]
-    nb = force_buf.shape[0]
+    force_buf, torque_buf, buf_start, buf_first = buffers.force, buffers.torque, buffers.start, buffers.first
+    nb = buf_first.size
     n_parts = max(1, min(n, INTEGRATION_PARTS))
     part_max = np.zeros(n_parts)
     for c in prange(n_parts):
@@ -594,14 +664,18 @@ def finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, ine
         for i in range(c * n // n_parts, (c + 1) * n // n_parts):
             fx = fy = fz = tx = ty = tz = 0.0
             for b in range(nb):
-                fx += force_buf[b, i, 0]
-                fy += force_buf[b, i, 1]
-                fz += force_buf[b, i, 2]
-                tx += torque_buf[b, i, 0]
-                ty += torque_buf[b, i, 1]
-                tz += torque_buf[b, i, 2]
-                force_buf[b, i, 0] = force_buf[b, i, 1] = force_buf[b, i, 2] = 0.0
-                torque_buf[b, i, 0] = torque_buf[b, i, 1] = torque_buf[b, i, 2] = 0.0
+                # particles outside a buffer's window get nothing from its chunk
+                r = buf_start[b] + window_row(i, buf_first[b], n)
+                if r >= buf_start[b + 1]:
+                    continue
+                fx += force_buf[r, 0]
+                fy += force_buf[r, 1]
+                fz += force_buf[r, 2]
+                tx += torque_buf[r, 0]
+                ty += torque_buf[r, 1]
+                tz += torque_buf[r, 2]
+                force_buf[r, 0] = force_buf[r, 1] = force_buf[r, 2] = 0.0
+                torque_buf[r, 0] = torque_buf[r, 1] = torque_buf[r, 2] = 0.0
             if not go_on:
                 # the state keeps the forces for the next block's first half and for loggers; within
                 # a block they live in registers only (48 B per particle and step less traffic). Written

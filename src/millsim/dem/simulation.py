@@ -24,7 +24,7 @@ import numpy as np
 from millsim._validation import InputError
 from millsim.dem.detection import mesh_triangle_lists, near_wall_particles, wrap_into_period
 from millsim.dem.events import CollisionEvents
-from millsim.dem.kernels import collect_events, max_overlap_ratio, pair_property_tables
+from millsim.dem.kernels import buffer_windows, collect_events, max_overlap_ratio, pair_property_tables
 from millsim.dem.layout import (
     ANTISYMMETRIC_COLUMNS,
     EV_Z,
@@ -67,6 +67,7 @@ from millsim.dem.walls import Cylinder, Floating, TriangleMesh, map_wall_slots
 
 SKIN_BY_SPEED_CAP = 2.0  # the widest skin of ``skin_by_speed``, in units of the skin (Simulation.particle_skins)
 SKIN_BY_SPEED_QUANTILE = 0.9  # v_ref is at least this quantile of the speeds: at most a tenth get a wider skin
+BUFFER_SPARE_DIVISOR = 32  # a new force buffer gets N / 32 rows beyond its windows', so that it outlasts rebuilds
 SKIN_ONE_SIZE = 0.75  # the default skin, in smallest radii, of a charge whose bodies are all within a factor 2 in size
 SKIN_SPREAD = 1.0  # ... and of one spread wider
 
@@ -495,7 +496,8 @@ class Simulation:
                                            *empty_pool(WALL_POOL_WIDTH, min_free=WALL_POOL_MIN_FREE),
                                            np.zeros(2, np.int64), self.wall_slots, np.zeros(len(self.walls)),
                                            np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int8))
-        self._buffers = StepBuffers(np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)), np.zeros((0, 0, 3)))
+        self._buffers = StepBuffers(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(1, np.int64), np.zeros(0, np.int64),
+                                    np.zeros((0, 0, 3)), np.zeros((0, 0, 3)))
         self._ready = True
         self._rebuild(first=True)
 
@@ -609,12 +611,17 @@ class Simulation:
         self._wall_contacts = WallContacts(near, slot_wall, *pool, wall_chunks, ns, self._wall_kin[:, K_ANGLE].copy(),
                                            *lists)
         self._wall_kin[:, K_SHIFT_BUILT:K_SHIFT_BUILT + 3] = self._wall_kin[:, K_SHIFT:K_SHIFT + 3]
-        nb = chunks.size - 1
+        buf_start, buf_first = buffer_windows(start, pj, chunks)
         force, torque = self._buffers.force, self._buffers.torque
-        if force.shape != (nb, n, 3):
-            force, torque = np.zeros((nb, n, 3)), np.zeros((nb, n, 3))
+        rows = int(buf_start[-1])
+        spare = n // BUFFER_SPARE_DIVISOR
+        if not rows <= force.shape[0] <= rows + 2 * spare:
+            # a buffer with room enough, and not much more, is kept: its rows beyond the state's are zero (each
+            # step empties what it wrote, and each run empties them once), whatever the windows were
+            force, torque = np.zeros((rows + spare, 3)), np.zeros((rows + spare, 3))
         nw = max(len(self.walls), 1)
-        self._buffers = StepBuffers(force, torque, np.zeros((n_chunks, nw, 3)), np.zeros((n_chunks, nw, 3)))
+        self._buffers = StepBuffers(force, torque, buf_start, buf_first, np.zeros((n_chunks, nw, 3)),
+                                    np.zeros((n_chunks, nw, 3)))
         self._share_force_buffer()
         self.n_rebuilds += 1
         if not in_run:
@@ -732,8 +739,8 @@ class Simulation:
         # forces; a state restored from elsewhere (an older checkpoint) may not have, so they are set once per
         # call, not per step
         self._share_force_buffer()
-        self._buffers.force[1:].fill(0.0)
-        self._buffers.torque[1:].fill(0.0)
+        self._buffers.force[len(st):].fill(0.0)
+        self._buffers.torque[len(st):].fill(0.0)
         while done_total < n_steps:
             # the particle arrays are replaced by sorting and removal, so their view is taken per block
             particles = Particles(st.position, st.velocity, st.angular_velocity, st.force, st.torque, st.radius,
@@ -877,10 +884,10 @@ class Simulation:
         """Whether the state's force and torque are the first chunk's buffer rows, by address: a pickled simulation
         comes back with its buffers as views of arrays of their own, so ``base`` would not say."""
         st, buf = self.state, self._buffers
-        if buf is None or buf.force.shape[0] == 0 or buf.force.shape[1:] != st.force.shape:
+        if buf is None or buf.force.shape[0] < len(st) or len(st) == 0:
             return False
-        return (st.force.ctypes.data == buf.force[0].ctypes.data and st.torque.ctypes.data == buf.torque[0].ctypes.data
-                and st.force.strides == buf.force[0].strides and st.torque.strides == buf.torque[0].strides)
+        return (st.force.ctypes.data == buf.force.ctypes.data and st.torque.ctypes.data == buf.torque.ctypes.data
+                and st.force.strides == buf.force.strides and st.torque.strides == buf.torque.strides)
 
     def _share_force_buffer(self):
         """Make the state's force and torque the first chunk's buffer (a view of it), their values kept.
@@ -891,11 +898,12 @@ class Simulation:
         checkpoint give the state arrays of its own; they are shared again here, at each rebuild and run.
         """
         st, buf = self.state, self._buffers
-        if buf.force.shape[0] == 0 or buf.force.shape[1] != len(st) or self._forces_shared():
+        n = len(st)
+        if buf.force.shape[0] < n or n == 0 or self._forces_shared():
             return
-        buf.force[0] = st.force
-        buf.torque[0] = st.torque
-        st.force, st.torque = buf.force[0], buf.torque[0]
+        buf.force[:n] = st.force
+        buf.torque[:n] = st.torque
+        st.force, st.torque = buf.force[:n], buf.torque[:n]
 
 
 def _balanced_chunks(pair_start, n_chunks):

@@ -156,7 +156,7 @@ def run_block(n_steps, dt, time0, skin, model, law, particles, pairs, contacts, 
     force, torque, mass, inertia = particles.force, particles.torque, particles.mass, particles.inertia
     fixed, particle_id = particles.fixed, particles.particle_id
     pos_ref, ref_weight, gravity = pairs.reference_position, pairs.reference_weight, model.gravity
-    force_buf, torque_buf = buffers.force, buffers.torque
+    n = pos.shape[0]
     wall_force_buf, wall_torque_buf = buffers.wall_force, buffers.wall_torque
     wall_kin, wall_force, wall_torque, wall_work = loads.kinematics, loads.force, loads.torque, loads.work
     wall_impulse, wall_angular_impulse = loads.impulse, loads.angular_impulse
@@ -197,18 +197,18 @@ def run_block(n_steps, dt, time0, skin, model, law, particles, pairs, contacts, 
             wall_kin[w, K_SIN] = math.sin(wall_kin[w, K_ANGLE])
             if wall_kin[w, K_MASS] > 0.0:
                 float_translate(wall_kin[w], dt)
-        pair_forces(particles, pairs, model.contact, law, model.box, dt, time, force_buf, torque_buf, pair_ended,
-                    pair_ended_rows, pair_dropped)
+        pair_forces(particles, pairs, model.contact, law, model.box, dt, time, buffers, pair_ended, pair_ended_rows,
+                    pair_dropped)
         counters[C_PAIR_CONTACTS_DROPPED] += pair_dropped.sum()
         if profile:
             t1 = _now()
             timers[T_PAIRS] += t1 - t0
             t0 = t1
         if n_walls > 0:
-            # into the first pair buffer: the pair kernel is done with it, and each near particle is
-            # visited by one wall chunk only
+            # into the first pair buffer (all particles, from row 0): the pair kernel is done with it, and each
+            # near particle is visited by one wall chunk only
             wall_forces(particles, model.walls, wall_kin, contacts, model.contact, law, model.box, dt, time,
-                        force_buf[0], torque_buf[0], wall_force_buf, wall_torque_buf, wall_ended, wall_over,
+                        buffers.force[:n], buffers.torque[:n], wall_force_buf, wall_torque_buf, wall_ended, wall_over,
                         wall_ended_rows)
             for w in range(n_walls):
                 for a in range(3):
@@ -279,8 +279,8 @@ def run_block(n_steps, dt, time0, skin, model, law, particles, pairs, contacts, 
         elif s == n_steps - 1:
             reason = STOP_DONE
         # the second half of this step and, unless the block ends here, the first half of the next
-        max_d2 = finish_step(force_buf, torque_buf, force, torque, pos, vel, omega, mass, inertia, gravity, dt,
-                             fixed, pos_ref, ref_weight, reason < 0)
+        max_d2 = finish_step(buffers, force, torque, pos, vel, omega, mass, inertia, gravity, dt, fixed, pos_ref,
+                             ref_weight, reason < 0)
         if profile:
             timers[T_INTEGRATION] += _now() - t0
         if reason >= 0:

@@ -78,6 +78,10 @@ WallLoads = namedtuple("WallLoads", [
 ])
 
 StepBuffers = namedtuple("StepBuffers", [
-    "force", "torque",  # (chunks, N, 3) per-chunk force accumulators, left zero by the end of a step
+    # per-chunk force accumulators, left zero by the end of a step: chunk c's are rows start[c]:start[c + 1],
+    # row k for particle first[c] + k, a window over the particles its pairs touch (chunk 0: all, from row 0)
+    "force", "torque",  # (rows, 3)
+    "start",  # (chunks + 1,)
+    "first",  # (chunks,)
     "wall_force", "wall_torque",  # (wall chunks, W, 3) per-chunk wall reactions
 ])
