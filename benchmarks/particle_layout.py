@@ -91,9 +91,9 @@ def rows16_pair_kernel():
     def pair_forces_rows(rows, particles, pairs, contact, law, box, dt, time, buffers, ended_count, ended_rows,
                          dropped):
         for c in prange(pairs.chunks.size - 1):
-            lo, hi, first = kernels.buffer_window(buffers, c)
+            lo, hi, _ = kernels.buffer_window(buffers, c)
             ended_count[c], dropped[c] = chunk(np.int64(c), rows, particles, pairs, contact, law, box, dt, time,
-                                               buffers.force[lo:hi], buffers.torque[lo:hi], first, ended_rows)
+                                               buffers.force[lo:hi], buffers.torque[lo:hi], ended_rows)
     return pair_forces_rows
 
 
@@ -105,9 +105,9 @@ def rows4_8_pair_kernel():
     def pair_forces_rows(hot, rows, particles, pairs, contact, law, box, dt, time, buffers, ended_count, ended_rows,
                          dropped):
         for c in prange(pairs.chunks.size - 1):
-            lo, hi, first = kernels.buffer_window(buffers, c)
+            lo, hi, _ = kernels.buffer_window(buffers, c)
             ended_count[c], dropped[c] = chunk(np.int64(c), hot, rows, particles, pairs, contact, law, box, dt, time,
-                                               buffers.force[lo:hi], buffers.torque[lo:hi], first, ended_rows)
+                                               buffers.force[lo:hi], buffers.torque[lo:hi], ended_rows)
     return pair_forces_rows
 
 

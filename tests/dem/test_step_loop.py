@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from millsim.dem.kernels import BUFFER_BLOCK, buffer_windows, finish_step, first_half
+from millsim.dem.kernels import buffer_windows, finish_step, first_half
 from millsim.dem.structures import StepBuffers
 from tests.dem.conftest import make_sim, steel
 
@@ -64,15 +64,13 @@ def test_fused_end_of_step_is_the_sum_of_buffers_then_both_half_kicks_and_the_dr
     assert not a["force_buf"].any() and not a["torque_buf"].any()  # left zero for the next step
 
 
-@pytest.mark.parametrize("first", [400, 800])
-def test_a_chunk_s_buffer_window_adds_to_its_particles_only_and_is_left_zero(first):
-    # chunk 1 writes to the 300 particles from ``first`` on (mod N: from 800, 800..999 and 0..99): its 300 rows
-    # add to those, the rest of the sum is chunk 0's
+def test_a_chunk_s_buffer_window_adds_to_its_particles_only_and_is_left_zero():
+    # chunk 1 writes to particles 400..699: its 300 rows add to those, the rest of the sum is chunk 0's
     rng = np.random.default_rng(5)
-    n = 1000
+    n, first = 1000, 400
     a = arrays(n, rng)
     whole_f, whole_t = a["force_buf"].copy(), a["torque_buf"].copy()
-    window = (first + np.arange(300)) % n
+    window = first + np.arange(300)
     outside = np.setdiff1d(np.arange(n), window)
     whole_f[1, outside] = whole_t[1, outside] = 0.0
     windowed = StepBuffers(np.concatenate([whole_f[0], whole_f[1, window]]),
@@ -86,26 +84,23 @@ def test_a_chunk_s_buffer_window_adds_to_its_particles_only_and_is_left_zero(fir
     assert not windowed.force.any() and not windowed.torque.any()
 
 
-def test_a_chunk_s_buffer_window_is_the_shortest_run_of_blocks_around_the_ends_that_holds_what_it_writes():
-    b = BUFFER_BLOCK
-    n = 10 * b + 5  # the last block holds 5 particles
-    counts = np.zeros(n, np.int64)
-    # chunk 1 (particles 5b..8b-1) writes to its own and, from its pairs, to 3b + 1 and 8b + 2
-    counts[5 * b] = 2
-    pair_j = np.array([3 * b + 1, 8 * b + 2], np.int32)
-    start, first = buffer_windows(np.concatenate([[0], np.cumsum(counts)]), pair_j, np.array([0, 5 * b, 8 * b, n]))
-    # chunk 2, without pairs: its own particles, 2 blocks and the short one
-    assert first.tolist() == [0, 3 * b, 8 * b] and start.tolist() == [0, n, n + 6 * b, n + 6 * b + 2 * b + 5]
-    # a periodic image: chunk 2 (8b..n-1) writes to particles 1 and 2 b, across the ends
-    counts[:] = 0
-    counts[9 * b] = 2
-    pair_j = np.array([1, 2 * b], np.int32)
-    start, first = buffer_windows(np.concatenate([[0], np.cumsum(counts)]), pair_j, np.array([0, 5 * b, 8 * b, n]))
-    assert first.tolist() == [0, 5 * b, 8 * b]
-    assert start.tolist() == [0, n, n + 3 * b, n + 3 * b + (2 * b + 5) + 3 * b]  # chunk 2: 8b..n-1, then 0..3b-1
+def test_a_chunk_s_buffer_window_spans_the_particles_it_writes_to_and_is_addressed_by_particle():
+    from millsim.dem.kernels import buffer_window
+
+    # 100 particles; chunk 1 (50..79) writes to its own and, from its pairs, to 31 and 92; chunk 2 (80..99) has no
+    # pairs: its own particles
+    counts = np.zeros(100, np.int64)
+    counts[60] = 2
+    pair_start = np.concatenate([[0], np.cumsum(counts)])
+    start, first = buffer_windows(pair_start, np.array([31, 92], np.int32), np.array([0, 50, 80, 100]))
+    assert first.tolist() == [0, 31, 80] and start.tolist() == [0, 100, 162, 182]
+    buffers = StepBuffers(np.zeros((182, 3)), np.zeros((182, 3)), start, first, np.zeros((1, 1, 3)),
+                          np.zeros((1, 1, 3)))
+    # chunk c's view: row p for particle p; its window's first particle at the window's first row
+    assert [buffer_window(buffers, c) for c in range(3)] == [(0, 100, 0), (69, 162, 31), (82, 182, 80)]
     # one chunk: the state's rows alone
-    start, first = buffer_windows(np.concatenate([[0], np.cumsum(counts)]), pair_j, np.array([0, n]))
-    assert first.tolist() == [0] and start.tolist() == [0, n]
+    start, first = buffer_windows(pair_start, np.array([31, 92], np.int32), np.array([0, 100]))
+    assert first.tolist() == [0] and start.tolist() == [0, 100]
 
 
 def test_the_displacement_that_ends_a_block_is_weighted_by_each_particle_s_own_skin():

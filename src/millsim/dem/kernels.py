@@ -66,9 +66,8 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, buffers, ended_co
     """Contact forces of all pairs of the half list into per-chunk buffers; marks contacts that ended.
 
     ``particles``, ``pairs``, ``contact``, ``box``, ``buffers``: the structures of millsim.dem.structures (chunk c
-adds into its buffer's window, ``buffer_window``); ``law``: the
-    LawChoice compiled for (millsim.dem.law_choice). A pair's history is row ``pairs.row[p]`` of the pool
-    (millsim.dem.pool), taken from the chunk's own segment when the pair first touches. A contact that finds its
+    adds into its buffer's window, :func:`buffer_window`); ``law``: the LawChoice compiled for
+    (millsim.dem.law_choice). A pair's history is row ``pairs.row[p]`` of the pool (millsim.dem.pool), taken from the chunk's own segment when the pair first touches. A contact that finds its
     segment exhausted is counted in ``dropped`` and computed from the segment's spare row as at a first touch, its
     history not kept: its force is this step's, its history (tangential and rolling springs, energies) starts at
     the next step, after the rebuild the exhausted segment asks for.
@@ -77,68 +76,45 @@ adds into its buffer's window, ``buffer_window``); ``law``: the
     # the parfor it takes Numba longer to compile, and it is compiled again for each choice of laws
     for c in prange(pairs.chunks.size - 1):
         # the buffers are zero on entry: finish_step empties them as it sums
-        lo, hi, first = buffer_window(buffers, c)
+        lo, hi, _ = buffer_window(buffers, c)
         ended_count[c], dropped[c] = _pair_forces_of_chunk(np.int64(c), particles, pairs, contact, law, box, dt, time,
-                                                           buffers.force[lo:hi], buffers.torque[lo:hi], first,
-                                                           ended_rows)
+                                                           buffers.force[lo:hi], buffers.torque[lo:hi], ended_rows)
 
 
 @njit(cache=True, inline="always")
 def buffer_window(buffers, c):
-    """Chunk ``c``'s force buffer: rows ``lo:hi`` of ``buffers.force`` and ``.torque``, row k holding particle
-    (``first`` + k) mod N (chunk 0: all particles, from row 0)."""
-    return buffers.start[c], buffers.start[c + 1], buffers.first[c]
-
-
-@njit(cache=True, inline="always")
-def window_row(p, first, n):
-    """The row of particle ``p`` in a window from particle ``first``: (p - first) mod N, for 0 <= p, first < N."""
-    k = p - first
-    return k + n if k < 0 else k
-
-
-BUFFER_BLOCK = 64  # windows are found to whole blocks of this many particles
+    """Chunk ``c``'s force buffer as rows ``lo:hi`` of ``buffers.force`` and ``.torque``, addressed by particle: row
+    lo + p for particle p. Only the rows of its window (particles ``first[c]`` to ``first[c] + size - 1``) are its
+    own; those before belong to the chunks before and are never written by it. Chunk 0: all particles, from row 0."""
+    return buffers.start[c] - buffers.first[c], buffers.start[c + 1], buffers.first[c]
 
 
 @njit(cache=True)
 def buffer_windows(pair_start, pair_j, chunks):
     """The force-buffer windows of the pair chunks (StepBuffers' ``start`` and ``first``): chunk 0 all N particles,
-    from row 0 (it holds the state's forces, and the walls'); chunk c >= 1 the shortest run of particles, around
-    the ends (mod N), that holds every particle it writes to, its own and its pairs' partners, to whole blocks of
-    BUFFER_BLOCK. Particles sorted along a cell grid and a half list make that some N / chunks rows, not N: its
-    own and the next cells' along the sort, and in a periodic box the first cells' too (the images of the last).
-    """
+    from row 0 (it holds the state's forces, and the walls'); chunk c >= 1 the particles from the lowest to the
+    highest it writes to, its own and its pairs' partners. Its rows start at row N or beyond, after the windows
+    before it, and its first particle is below N, so that its buffer can be addressed by particle
+    (:func:`buffer_window`). Particles sorted along a cell grid and a half list make the middle chunks' windows their
+    own particles and a slab of cells: memory grows by some N / chunks rows per thread, not N (a chunk whose pairs
+    reach across periodic ends spans nearly all)."""
     n = pair_start.size - 1
     nb = chunks.size - 1
-    n_blocks = (n + BUFFER_BLOCK - 1) // BUFFER_BLOCK
     first = np.zeros(nb, np.int64)
     size = np.zeros(nb, np.int64)
     size[0] = n
-    used = np.zeros(n_blocks, np.bool_)
     for c in range(1, nb):
         lo, hi = chunks[c], chunks[c + 1]
         if hi == lo:
             continue
-        used[:] = False
-        for i in range(lo, hi):
-            used[i // BUFFER_BLOCK] = True
+        a, b = lo, hi - 1
         for p in range(pair_start[lo], pair_start[hi]):
-            used[pair_j[p] // BUFFER_BLOCK] = True
-        # the longest run of unused blocks, around the ends: the window is the rest
-        gap, gap_end, run = 0, 0, 0
-        for t in range(2 * n_blocks):
-            if used[t % n_blocks]:
-                run = 0
-            else:
-                run += 1
-                if gap < run <= n_blocks - 1:
-                    gap, gap_end = run, t + 1
-        b0 = gap_end % n_blocks
-        span = n_blocks - gap
-        first[c] = b0 * BUFFER_BLOCK
-        size[c] = span * BUFFER_BLOCK
-        if b0 + span >= n_blocks:  # it holds the last block, which may be short
-            size[c] -= n_blocks * BUFFER_BLOCK - n
+            j = pair_j[p]
+            if j < a:
+                a = j
+            elif j > b:
+                b = j
+        first[c], size[c] = a, b - a + 1
     start = np.zeros(nb + 1, np.int64)
     for c in range(nb):
         start[c + 1] = start[c] + size[c]
@@ -147,9 +123,9 @@ def buffer_windows(pair_start, pair_j, chunks):
 
 # compiled without Numba's reference counting (it allocates nothing), as the walls' chunk work
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTACT_FASTMATH)
-def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, tb, first, ended_rows):
-    """The work of :func:`pair_forces` for the particles of chunk ``c``, into its buffers ``fb``, ``tb`` (row k:
-    particle (``first`` + k) mod N); returns (contacts ended, contacts dropped)."""
+def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, tb, ended_rows):
+    """The work of :func:`pair_forces` for the particles of chunk ``c``, into its buffers ``fb``, ``tb`` (row p:
+    particle p); returns (contacts ended, contacts dropped)."""
     pos, vel, omega = particles.position, particles.velocity, particles.angular_velocity
     radius, mass, material = particles.radius, particles.mass, particles.material
     pair_start, pair_j, pair_row, hist, touch = pairs.start, pairs.j, pairs.row, pairs.hist, pairs.touch
@@ -159,13 +135,11 @@ def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, 
         contact.normal_stiffness
     model = contact.params
     periodic_z, lz = box.periodic_z, box.lz
-    n = pos.shape[0]
     n_ended = 0
     n_dropped = 0
     for i in range(chunk_bounds[c], chunk_bounds[c + 1]):
         ri = radius[i]
         mi = material[i]
-        bi = window_row(i, first, n)
         for p in range(pair_start[i], pair_start[i + 1]):
             j = pair_j[p]
             row = pair_row[p]
@@ -223,23 +197,22 @@ def _pair_forces_of_chunk(c, particles, pairs, contact, law, box, dt, time, fb, 
             fx = f_n * nx + ftx
             fy = f_n * ny + fty
             fz = f_n * nz + ftz
-            bj = window_row(j, first, n)
-            fb[bi, 0] += fx
-            fb[bi, 1] += fy
-            fb[bi, 2] += fz
-            fb[bj, 0] -= fx
-            fb[bj, 1] -= fy
-            fb[bj, 2] -= fz
+            fb[i, 0] += fx
+            fb[i, 1] += fy
+            fb[i, 2] += fz
+            fb[j, 0] -= fx
+            fb[j, 1] -= fy
+            fb[j, 2] -= fz
             # n x Ft
             cx = ny * ftz - nz * fty
             cy = nz * ftx - nx * ftz
             cz = nx * fty - ny * ftx
-            tb[bi, 0] += -arm_i * cx - mrx
-            tb[bi, 1] += -arm_i * cy - mry
-            tb[bi, 2] += -arm_i * cz - mrz
-            tb[bj, 0] += -arm_j * cx + mrx
-            tb[bj, 1] += -arm_j * cy + mry
-            tb[bj, 2] += -arm_j * cz + mrz
+            tb[i, 0] += -arm_i * cx - mrx
+            tb[i, 1] += -arm_i * cy - mry
+            tb[i, 2] += -arm_i * cz - mrz
+            tb[j, 0] += -arm_j * cx + mrx
+            tb[j, 1] += -arm_j * cy + mry
+            tb[j, 2] += -arm_j * cz + mrz
     return n_ended, n_dropped
 
 
@@ -665,8 +638,8 @@ def finish_step(buffers, force, torque, pos, vel, omega, mass, inertia, gravity,
             fx = fy = fz = tx = ty = tz = 0.0
             for b in range(nb):
                 # particles outside a buffer's window get nothing from its chunk
-                r = buf_start[b] + window_row(i, buf_first[b], n)
-                if r >= buf_start[b + 1]:
+                r = buf_start[b] + i - buf_first[b]
+                if r < buf_start[b] or r >= buf_start[b + 1]:
                     continue
                 fx += force_buf[r, 0]
                 fy += force_buf[r, 1]

@@ -78,8 +78,9 @@ WallLoads = namedtuple("WallLoads", [
 ])
 
 StepBuffers = namedtuple("StepBuffers", [
-    # per-chunk force accumulators, left zero by the end of a step: chunk c's are rows start[c]:start[c + 1],
-    # row k for particle first[c] + k, a window over the particles its pairs touch (chunk 0: all, from row 0)
+    # per-chunk force accumulators, left zero by the end of a step: chunk c's are rows start[c]:start[c + 1], row
+    # start[c] + k for particle first[c] + k, a window over the particles it writes to (chunk 0: all, from row 0;
+    # kernels.buffer_windows, kernels.buffer_window)
     "force", "torque",  # (rows, 3)
     "start",  # (chunks + 1,)
     "first",  # (chunks,)
