@@ -91,7 +91,7 @@ def rows16_pair_kernel():
     def pair_forces_rows(rows, particles, pairs, contact, law, box, dt, time, buffers, ended_count, ended_rows,
                          dropped):
         for c in prange(pairs.chunks.size - 1):
-            lo, hi, _ = kernels.buffer_window(buffers, c)
+            lo, hi = kernels.buffer_window(buffers, c)
             ended_count[c], dropped[c] = chunk(np.int64(c), rows, particles, pairs, contact, law, box, dt, time,
                                                buffers.force[lo:hi], buffers.torque[lo:hi], ended_rows)
     return pair_forces_rows
@@ -105,7 +105,7 @@ def rows4_8_pair_kernel():
     def pair_forces_rows(hot, rows, particles, pairs, contact, law, box, dt, time, buffers, ended_count, ended_rows,
                          dropped):
         for c in prange(pairs.chunks.size - 1):
-            lo, hi, _ = kernels.buffer_window(buffers, c)
+            lo, hi = kernels.buffer_window(buffers, c)
             ended_count[c], dropped[c] = chunk(np.int64(c), hot, rows, particles, pairs, contact, law, box, dt, time,
                                                buffers.force[lo:hi], buffers.torque[lo:hi], ended_rows)
     return pair_forces_rows

@@ -96,8 +96,8 @@ def test_a_chunk_s_buffer_window_spans_the_particles_it_writes_to_and_is_address
     assert first.tolist() == [0, 31, 80] and start.tolist() == [0, 100, 162, 182]
     buffers = StepBuffers(np.zeros((182, 3)), np.zeros((182, 3)), start, first, np.zeros((1, 1, 3)),
                           np.zeros((1, 1, 3)))
-    # chunk c's view: row p for particle p; its window's first particle at the window's first row
-    assert [buffer_window(buffers, c) for c in range(3)] == [(0, 100, 0), (69, 162, 31), (82, 182, 80)]
+    # chunk c's view: row p for particle p, so its window's first particle (31, 80) at the window's first row
+    assert [buffer_window(buffers, c) for c in range(3)] == [(0, 100), (100 - 31, 162), (162 - 80, 182)]
     # one chunk: the state's rows alone
     start, first = buffer_windows(pair_start, np.array([31, 92], np.int32), np.array([0, 100]))
     assert first.tolist() == [0] and start.tolist() == [0, 100]

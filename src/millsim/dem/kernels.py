@@ -76,7 +76,7 @@ def pair_forces(particles, pairs, contact, law, box, dt, time, buffers, ended_co
     # the parfor it takes Numba longer to compile, and it is compiled again for each choice of laws
     for c in prange(pairs.chunks.size - 1):
         # the buffers are zero on entry: finish_step empties them as it sums
-        lo, hi, _ = buffer_window(buffers, c)
+        lo, hi = buffer_window(buffers, c)
         ended_count[c], dropped[c] = _pair_forces_of_chunk(np.int64(c), particles, pairs, contact, law, box, dt, time,
                                                            buffers.force[lo:hi], buffers.torque[lo:hi], ended_rows)
 
@@ -86,7 +86,7 @@ def buffer_window(buffers, c):
     """Chunk ``c``'s force buffer as rows ``lo:hi`` of ``buffers.force`` and ``.torque``, addressed by particle: row
     lo + p for particle p. Only the rows of its window (particles ``first[c]`` to ``first[c] + size - 1``) are its
     own; those before belong to the chunks before and are never written by it. Chunk 0: all particles, from row 0."""
-    return buffers.start[c] - buffers.first[c], buffers.start[c + 1], buffers.first[c]
+    return buffers.start[c] - buffers.first[c], buffers.start[c + 1]
 
 
 @njit(cache=True)
